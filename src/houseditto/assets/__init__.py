@@ -1,0 +1,1 @@
+"""Procedural articulated furniture, apartments and the scene.json format."""

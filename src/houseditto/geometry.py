@@ -1,0 +1,122 @@
+"""Rigid-motion geometry: Kabsch, trimmed point-to-point ICP and the screw axis of a rigid motion.
+
+All inputs are world-frame points in metres; a rigid motion maps ``x ↦ R x + t``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houseditto.conventions import PRISMATIC, REVOLUTE
+
+
+def kabsch(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares rotation (3, 3) and translation (3,) mapping ``src`` (M, 3) onto ``dst`` (M, 3)."""
+    w = np.ones(len(src)) if weights is None else np.asarray(weights, dtype=np.float64)
+    w = w / w.sum()
+    cs, cd = w @ src, w @ dst
+    h = (src - cs).T @ ((dst - cd) * w[:, None])
+    u, _, vt = np.linalg.svd(h)
+    s = np.diag([1.0, 1.0, np.sign(np.linalg.det(vt.T @ u.T))])
+    r = vt.T @ s @ u.T
+    return r, cd - r @ cs
+
+
+@dataclass(frozen=True)
+class IcpResult:
+    """``rotation`` (3, 3), ``translation`` (3,) m; ``rmse_m`` over the kept correspondences;
+    ``inlier_ratio``: fraction of source points within ``inlier_m`` of the target after the fit."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+    rmse_m: float
+    inlier_ratio: float
+    iterations: int
+
+
+def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: int = 50, trim: float = 0.2,
+        inlier_m: float = 0.01, tol_m: float = 1e-6) -> IcpResult:
+    """Trimmed point-to-point ICP (the worst ``trim`` fraction of pairs dropped each iteration)."""
+    from scipy.spatial import cKDTree
+
+    src = np.asarray(src, dtype=np.float64)
+    dst = np.asarray(dst, dtype=np.float64)
+    tree = cKDTree(dst)
+    r = np.eye(3) if init_r is None else np.asarray(init_r, dtype=np.float64)
+    t = np.zeros(3) if init_t is None else np.asarray(init_t, dtype=np.float64)
+    keep_n = max(3, int(len(src) * (1.0 - trim)))
+    prev, it = np.inf, 0
+    for it in range(1, iterations + 1):  # noqa: B007 - the count is reported
+        moved = src @ r.T + t
+        dist, idx = tree.query(moved)
+        order = np.argpartition(dist, keep_n - 1)[:keep_n]
+        r, t = kabsch(src[order], dst[idx[order]])
+        err = float(np.sqrt(np.mean(dist[order] ** 2)))
+        if abs(prev - err) < tol_m:
+            break
+        prev = err
+    dist, _ = tree.query(src @ r.T + t)
+    kept = np.sort(dist)[:keep_n]
+    return IcpResult(r, t, float(np.sqrt(np.mean(kept**2))), float(np.mean(dist < inlier_m)), it)
+
+
+def best_icp(src: np.ndarray, dst: np.ndarray, **kw) -> IcpResult:
+    """ICP from identity and from the centroid offset; the lower residual wins."""
+    a = icp(src, dst, **kw)
+    b = icp(src, dst, init_t=np.mean(dst, axis=0) - np.mean(src, axis=0), **kw)
+    return a if a.rmse_m <= b.rmse_m else b
+
+
+@dataclass(frozen=True)
+class Screw:
+    """A rigid motion read as a joint: ``axis`` (3,) unit; ``pivot`` (3,) m, a point of the axis
+    (revolute; for prismatic the centroid it was read at); ``state``: rad (revolute) or m (prismatic)."""
+
+    joint_type: str
+    axis: np.ndarray
+    pivot: np.ndarray
+    state: float
+
+
+def screw_from_motion(r: np.ndarray, t: np.ndarray, centre, revolute_min_rad: float = np.deg2rad(2.0)) -> Screw:
+    """Screw axis of ``x ↦ R x + t``; rotations under ``revolute_min_rad`` are read as prismatic.
+
+    ``centre`` (3,) m picks the pivot: the axis point closest to it (e.g. the part's centroid).
+    """
+    from scipy.spatial.transform import Rotation
+
+    centre = np.asarray(centre, dtype=np.float64)
+    rotvec = Rotation.from_matrix(r).as_rotvec()
+    angle = float(np.linalg.norm(rotvec))
+    if angle < revolute_min_rad:
+        shift = float(np.linalg.norm(t + (r - np.eye(3)) @ centre))
+        direction = (r @ centre + t) - centre
+        axis = direction / max(np.linalg.norm(direction), 1e-12)
+        return Screw(PRISMATIC, axis, centre, shift)
+    u = rotvec / angle
+    # points on the axis satisfy (I - R) q = t - (u·t) u; solve in the plane ⟂ u through ``centre``
+    a = np.eye(3) - r
+    b = t - np.dot(u, t) * u
+    q, *_ = np.linalg.lstsq(np.vstack([a, u[None, :]]), np.concatenate([b, [np.dot(u, centre)]]), rcond=None)
+    return Screw(REVOLUTE, u, q, angle)
+
+
+def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12) -> np.ndarray:
+    """(N, 3) unit normals by PCA of the ``k`` nearest neighbours, flipped towards the nearest of the
+    camera ``eyes`` (V, 3) that saw the cloud (metres, world frame)."""
+    from scipy.spatial import cKDTree
+
+    xyz = np.asarray(xyz, dtype=np.float64)
+    k = min(k, len(xyz))
+    _, idx = cKDTree(xyz).query(xyz, k=k)
+    nb = xyz[idx] - xyz[idx].mean(axis=1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", nb, nb)
+    _, vecs = np.linalg.eigh(cov)
+    normals = vecs[:, :, 0]
+    eyes = np.asarray(eyes, dtype=np.float64).reshape(-1, 3)
+    nearest = eyes[np.argmin(((xyz[:, None, :] - eyes[None]) ** 2).sum(-1), axis=1)]
+    flip = np.einsum("ni,ni->n", normals, nearest - xyz) < 0
+    normals[flip] *= -1
+    return normals

@@ -1,0 +1,1 @@
+"""Simulation: the PyBullet world, cameras and scans, the floating-ball gripper."""

@@ -1,0 +1,138 @@
+"""Pinhole RGB-D + segmentation rendering (PyBullet TinyRenderer), back-projection, fusion.
+
+Camera frame: PyBullet/OpenGL view matrix built from (eye, target, up), world frame metres.
+Pixel convention (measured, see ``PYBULLET_NOTES.md``): with PyBullet's column-major matrices,
+TinyRenderer's pixel (row, col) un-projects exactly with ``u = col + 0.0``, ``v = row + 1.0``;
+NDC ``x = 2u/W − 1``, ``y = 1 − 2v/H``, ``z = 2·depth − 1`` through ``inv(P @ V)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houseditto.conventions import VOXEL_SIZE_M
+from houseditto.types import PointCloud, PointTruth
+
+PIXEL_OFFSET_U = 0.0
+PIXEL_OFFSET_V = 1.0
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole camera: ``eye``/``target`` (3,) m world frame, ``vfov_deg`` vertical field of view."""
+
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+    width: int = 640
+    height: int = 480
+    vfov_deg: float = 90.0
+    near: float = 0.05
+    far: float = 20.0
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def matrices(self, pb) -> tuple[list, list]:
+        view = pb.computeViewMatrix(list(self.eye), list(self.target), list(self.up))
+        proj = pb.computeProjectionMatrixFOV(self.vfov_deg, self.width / self.height, self.near, self.far)
+        return view, proj
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Optional sensor model: Gaussian depth noise along the ray (σ, m, grows with range²/1 m²),
+    a fraction of missing pixels, and a small camera pose error (translation σ m, rotation σ deg)."""
+
+    depth_sigma_m: float = 0.003
+    missing_fraction: float = 0.05
+    pose_sigma_m: float = 0.002
+    pose_sigma_deg: float = 0.2
+
+
+def render(world, cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Render ``cam``: rgb (H, W, 3) uint8, depth buffer (H, W) float32 in [0, 1], seg (H, W) int32."""
+    pb = world.pb
+    view, proj = cam.matrices(pb)
+    _, _, rgba, depth, seg = pb.getCameraImage(
+        cam.width, cam.height, view, proj, renderer=pb.ER_TINY_RENDERER,
+        flags=pb.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=world.cid)
+    rgba = np.asarray(rgba, dtype=np.uint8).reshape(cam.height, cam.width, 4)
+    depth = np.asarray(depth, dtype=np.float32).reshape(cam.height, cam.width)
+    seg = np.asarray(seg, dtype=np.int64).reshape(cam.height, cam.width)
+    return rgba[..., :3], depth, seg.astype(np.int32)
+
+
+def backproject(cam: Camera, depth: np.ndarray, pb, mask=None) -> np.ndarray:
+    """World-frame points (M, 3) float64 of the pixels where ``mask`` (H, W) is true."""
+    view, proj = cam.matrices(pb)
+    v_m = np.reshape(view, (4, 4), order="F")
+    p_m = np.reshape(proj, (4, 4), order="F")
+    inv = np.linalg.inv(p_m @ v_m)
+    rows, cols = np.nonzero(mask if mask is not None else np.ones_like(depth, dtype=bool))
+    u = cols + PIXEL_OFFSET_U
+    v = rows + PIXEL_OFFSET_V
+    ndc = np.stack([2.0 * u / cam.width - 1.0, 1.0 - 2.0 * v / cam.height,
+                    2.0 * depth[rows, cols].astype(np.float64) - 1.0, np.ones(len(rows))], axis=1)
+    h = ndc @ inv.T
+    return h[:, :3] / h[:, 3:4]
+
+
+def capture(world, cam: Camera, noise: SensorNoise | None = None,
+            rng: np.random.Generator | None = None) -> PointCloud:
+    """One view as a world-frame cloud with per-point truth (object, movable part)."""
+    rgb, depth, seg = render(world, cam)
+    hit = (seg >= 0) & (depth < 0.9999)
+    if noise is not None:
+        rng = rng or np.random.default_rng(0)
+        hit &= rng.random(hit.shape) >= noise.missing_fraction
+    xyz = backproject(cam, depth, world.pb, hit)
+    if noise is not None and len(xyz):
+        xyz = _apply_noise(xyz, np.asarray(cam.eye, dtype=np.float64), noise, rng)
+    codes, inverse = np.unique(seg[hit].astype(np.int64), return_inverse=True)
+    body, link = codes & ((1 << 24) - 1), (codes >> 24) - 1
+    obj = np.array([world.body_to_object.get(int(b), -1) for b in body], dtype=np.int32)[inverse]
+    part = np.array([world.part_of(int(b), int(lk)) for b, lk in zip(body, link)], dtype=np.int32)[inverse]
+    return PointCloud(xyz, rgb[hit].astype(np.float32) / 255.0, PointTruth(obj, part, world.joints))
+
+
+def _apply_noise(xyz, eye, noise: SensorNoise, rng) -> np.ndarray:
+    ray = xyz - eye
+    rng_m = np.linalg.norm(ray, axis=1, keepdims=True)
+    sigma = noise.depth_sigma_m * np.maximum(rng_m, 0.3) ** 2
+    xyz = xyz + ray / np.maximum(rng_m, 1e-9) * rng.normal(0.0, 1.0, (len(xyz), 1)) * sigma
+    from scipy.spatial.transform import Rotation
+
+    rot = Rotation.from_rotvec(np.deg2rad(noise.pose_sigma_deg) * rng.normal(0.0, 1.0, 3)).as_matrix()
+    shift = rng.normal(0.0, noise.pose_sigma_m, 3)
+    return (xyz - eye) @ rot.T + eye + shift
+
+
+def voxel_downsample(cloud: PointCloud, voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
+    """Keep one point per ``voxel_m`` cube: the first point of the voxel in input order.
+
+    Keeping a real point (not a voxel mean) avoids blending across the gap between a door and its
+    carcass, and keeps labels consistent with coordinates.
+    """
+    if len(cloud) == 0:
+        return cloud
+    keys = np.floor(cloud.xyz / voxel_m).astype(np.int64)
+    keys -= keys.min(axis=0)
+    dims = keys.max(axis=0) + 1
+    flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]
+    _, first = np.unique(flat, return_index=True)
+    return cloud.subset(np.sort(first))
+
+
+def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
+    """Concatenate world-frame clouds and voxel-downsample them."""
+    clouds = [c for c in clouds if len(c)]
+    if not clouds:
+        return PointCloud(np.zeros((0, 3)), np.zeros((0, 3)), PointTruth(np.zeros(0, np.int32),
+                                                                        np.zeros(0, np.int32)))
+    xyz = np.concatenate([c.xyz for c in clouds])
+    rgb = np.concatenate([c.rgb for c in clouds])
+    truth = None
+    if all(c.truth is not None for c in clouds):
+        truth = PointTruth(np.concatenate([c.truth.object_index for c in clouds]),
+                           np.concatenate([c.truth.part_index for c in clouds]), clouds[0].truth.joints)
+    return voxel_downsample(PointCloud(xyz, rgb, truth), voxel_m)

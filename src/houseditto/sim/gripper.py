@@ -1,0 +1,137 @@
+"""The floating-ball gripper: single-point contact, a rigid pseudo-link, a compliant pull, release.
+
+The ball (0.1 kg, radius ``BALL_RADIUS_M``, collisions off) is teleported to the contact point,
+linked to the touched part by a point-to-point constraint and driven by a fixed constraint to the
+world whose target is kept ``lead_m`` ahead of the current contact in the pull direction, with at
+most ``max_force_n`` newtons. A door's handle therefore follows its arc while the pull direction
+stays fixed. The pull stops after the contact has travelled ``distance_m``, or when it stalls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houseditto.conventions import quat_to_matrix, unit
+from houseditto.types import PullObservation, PullResult, PullTruth
+
+BALL_RADIUS_M = 0.015
+
+
+@dataclass(frozen=True)
+class PullConfig:
+    """``distance_m``: contact path length to pull; ``lead_m``: target lead; ``clearance_m``: free
+    space needed in front of the surface; ``stall_window``/``stall_progress_m``: stop when the contact
+    moved less than this over that many steps."""
+
+    distance_m: float = 0.3
+    lead_m: float = 0.02
+    max_force_n: float = 30.0
+    max_steps: int = 1200
+    clearance_m: float = 0.10
+    stall_window: int = 60
+    stall_progress_m: float = 0.003
+
+
+def pull_directions(normal) -> dict[str, np.ndarray]:
+    """The paper's pull directions for a surface with outward ``normal`` (3,): backward (away from
+    the surface), left and right (horizontal, as seen by a robot facing the surface)."""
+    n = unit(normal)
+    forward = -n
+    side = np.cross(forward, [0.0, 0.0, 1.0])
+    if np.linalg.norm(side) < 1e-6:  # horizontal surface: any horizontal pair
+        side = np.array([0.0, 1.0, 0.0])
+    right = unit(side)
+    return {"backward": n, "left": -right, "right": right}
+
+
+class FloatingBallGripper:
+    """Pulls parts of a :class:`~houseditto.sim.world.PyBulletWorld`."""
+
+    def __init__(self, world, cfg: PullConfig = PullConfig()):
+        self.world = world
+        self.cfg = cfg
+
+    def has_room(self, point, normal) -> bool:
+        """Collision check: a ball fits in front of ``point`` along ``normal`` for ``clearance_m``."""
+        pb, cid = self.world.pb, self.world.cid
+        n = unit(normal)
+        a, b = _perp_pair(n)
+        starts, ends = [], []
+        for off in ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)):
+            o = np.asarray(point) + BALL_RADIUS_M * (off[0] * a + off[1] * b)
+            starts.append(o + n * (BALL_RADIUS_M + 0.005))
+            ends.append(o + n * (BALL_RADIUS_M + self.cfg.clearance_m))
+        hits = pb.rayTestBatch([list(s) for s in starts], [list(e) for e in ends], physicsClientId=cid)
+        return all(h[0] < 0 for h in hits)
+
+    def touch(self, point, normal):
+        """The (body, link, world contact point) a short ray along −normal hits near ``point``, or None."""
+        pb, cid = self.world.pb, self.world.cid
+        n = unit(normal)
+        hit = pb.rayTest(list(np.asarray(point) + n * 0.03), list(np.asarray(point) - n * 0.03),
+                         physicsClientId=cid)[0]
+        if hit[0] < 0:
+            return None
+        return hit[0], hit[1], np.asarray(hit[3], dtype=np.float64)
+
+    def pull(self, point, normal, direction, distance_m: float | None = None) -> PullResult:
+        """Grasp at ``point`` (3,) m on a surface with outward ``normal``, pull along ``direction``.
+
+        Returns what a robot observes and, separately, the simulator truth (joint deltas).
+        """
+        world, pb, cid, cfg = self.world, self.world.pb, self.world.cid, self.cfg
+        distance = cfg.distance_m if distance_m is None else float(distance_m)
+        d = unit(direction)
+        q0 = world.joint_positions()
+        point = np.asarray(point, dtype=np.float64)
+        world.refresh_collision()
+        touched = self.touch(point, normal) if self.has_room(point, normal) else None
+        if touched is None:
+            obs = PullObservation(False, point, point, 0.0, 0.0, False, 0)
+            return PullResult(obs, PullTruth({j.name: 0.0 for j in world.joints}, -1, -1))
+        body, link, contact = touched
+        ball_col = pb.createCollisionShape(pb.GEOM_SPHERE, radius=BALL_RADIUS_M, physicsClientId=cid)
+        ball = pb.createMultiBody(0.1, ball_col, -1, list(contact), physicsClientId=cid)
+        pb.setCollisionFilterGroupMask(ball, -1, 0, 0, physicsClientId=cid)
+        if link >= 0:
+            com_pos, com_orn = pb.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=cid)[:2]
+        else:
+            com_pos, com_orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+        local = quat_to_matrix(com_orn).T @ (contact - np.asarray(com_pos))
+        grasp = pb.createConstraint(ball, -1, body, link, pb.JOINT_POINT2POINT, [0, 0, 0], [0, 0, 0],
+                                    list(local), physicsClientId=cid)
+        pb.changeConstraint(grasp, maxForce=1e4, physicsClientId=cid)
+        drive = pb.createConstraint(ball, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], list(contact),
+                                    physicsClientId=cid)
+        pos = contact.copy()
+        path, steps, stalled = 0.0, 0, False
+        history = [pos]
+        while path < distance and steps < cfg.max_steps:
+            target = pos + d * cfg.lead_m
+            pb.changeConstraint(drive, list(target), maxForce=cfg.max_force_n, physicsClientId=cid)
+            pb.stepSimulation(physicsClientId=cid)
+            new = np.asarray(pb.getBasePositionAndOrientation(ball, physicsClientId=cid)[0])
+            path += float(np.linalg.norm(new - pos))
+            pos = new
+            steps += 1
+            history.append(pos)
+            if steps >= cfg.stall_window and np.linalg.norm(pos - history[-cfg.stall_window]) < cfg.stall_progress_m:
+                stalled = True
+                break
+        pb.removeConstraint(drive, physicsClientId=cid)
+        pb.removeConstraint(grasp, physicsClientId=cid)
+        pb.removeBody(ball, physicsClientId=cid)
+        world.hold_still()
+        q1 = world.joint_positions()
+        obs = PullObservation(True, contact, pos, float(np.linalg.norm(pos - contact)), path, stalled, steps)
+        truth = PullTruth({j.name: float(v) for j, v in zip(world.joints, q1 - q0)},
+                          world.body_to_object.get(body, -1), world.part_of(body, link))
+        return PullResult(obs, truth)
+
+
+def _perp_pair(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    ref = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    a = unit(np.cross(n, ref))
+    return a, np.cross(n, a)

@@ -1,0 +1,127 @@
+"""Scene scans and object observations built from :func:`houseditto.sim.camera.capture`.
+
+Scene scan viewpoints (chosen to cover rooms with few renders): in every room, eyes on a grid of
+``scan_stride_m`` (default 2.0 m; the reference used 0.5 m) at 1.5 m height, 6 yaws each (60° apart,
+106° horizontal field of view, so neighbouring views overlap), pitched 20° down with a 90° vertical
+field of view: from the floor at the walls up to ~2.3 m wall cabinets at 2 m range. Scenes without
+rooms (user ``scene.json``) get a ring of 8 eyes around their bounding box at two heights looking in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houseditto.conventions import VOXEL_SIZE_M, unit
+from houseditto.sim.camera import Camera, SensorNoise, capture, fuse
+from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
+
+
+@dataclass(frozen=True)
+class ScanConfig:
+    """Scene scan settings (metres, degrees, pixels)."""
+
+    stride_m: float = 2.0
+    height_m: float = 1.5
+    yaws: int = 6
+    pitch_deg: float = -20.0
+    width: int = 640
+    height: int = 480
+    vfov_deg: float = 90.0
+    voxel_m: float = VOXEL_SIZE_M
+
+
+@dataclass(frozen=True)
+class ObserveConfig:
+    """Object observation: cameras ``distance_m`` from the hotspot, front and ±``spread_deg``,
+    raised ``elevation_m``; the fused cloud is cropped to a cube of half-size ``crop_m``."""
+
+    distance_m: float = 0.75
+    spread_deg: float = 40.0
+    elevation_m: float = 0.3
+    crop_m: float = 0.75
+    width: int = 480
+    height: int = 360
+    vfov_deg: float = 75.0
+    voxel_m: float = 0.01
+
+
+def scan_viewpoints(world, cfg: ScanConfig = ScanConfig()) -> list[Camera]:
+    """Cameras covering the scene (see module docstring)."""
+    rooms = world.scene.meta.get("rooms") or []
+    cams = []
+    yaws = np.arange(cfg.yaws) * 2 * np.pi / cfg.yaws
+    pitch = np.deg2rad(cfg.pitch_deg)
+    if rooms:
+        for r in rooms:
+            xs = _grid_1d(r["x0"], r["x1"], cfg.stride_m)
+            ys = _grid_1d(r["y0"], r["y1"], cfg.stride_m)
+            for x in xs:
+                for y in ys:
+                    eye = np.array([x, y, cfg.height_m])
+                    for yaw in yaws:
+                        d = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
+                        cams.append(Camera(tuple(eye), tuple(eye + d), cfg.width, cfg.height, cfg.vfov_deg))
+    else:
+        lo, hi = world.scene_bounds()
+        centre = (lo + hi) / 2.0
+        radius = float(np.linalg.norm((hi - lo)[:2]) / 2.0 + 1.2)
+        for h in (max(hi[2], 0.5) * 0.5 + 0.3, max(hi[2], 0.5) + 0.8):
+            for a in np.arange(8) * np.pi / 4:
+                eye = np.array([centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), h])
+                target = np.array([centre[0], centre[1], centre[2]])
+                cams.append(Camera(tuple(eye), tuple(target), cfg.width, cfg.height, 60.0))
+    return cams
+
+
+def _grid_1d(a: float, b: float, stride: float) -> np.ndarray:
+    n = max(1, int(np.floor((b - a) / stride + 0.5)))
+    return a + (np.arange(n) + 0.5) * (b - a) / n
+
+
+def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None = None, seed: int = 0,
+               progress: bool = False) -> ScenePointCloud:
+    """Render every viewpoint and fuse into one voxel-downsampled world-frame cloud."""
+    from tqdm import tqdm
+
+    rng = np.random.default_rng(seed)
+    cams = scan_viewpoints(world, cfg)
+    views = [capture(world, c, noise, rng) for c in tqdm(cams, desc="scan", unit="view", disable=not progress)]
+    fused = fuse(views, cfg.voxel_m)
+    meta = {"viewpoints": [list(c.eye) for c in cams], "voxel_m": cfg.voxel_m, "renders": len(cams),
+            "resolution": [cfg.width, cfg.height], "noise": None if noise is None else vars(noise),
+            "scene": world.scene.name}
+    return ScenePointCloud(fused.xyz, fused.rgb, fused.truth, meta)
+
+
+def observation_cameras(centre, normal, cfg: ObserveConfig = ObserveConfig()) -> list[Camera]:
+    """Front / left / right cameras looking at ``centre`` (3,) m from the side ``normal`` points to."""
+    centre = np.asarray(centre, dtype=np.float64)
+    n = unit(normal)
+    horiz = np.array([n[0], n[1], 0.0])
+    if np.linalg.norm(horiz) < 0.3:  # an upward-facing surface (a lid): look from above and in front
+        horiz = np.array([1.0, 0.0, 0.0]) if np.linalg.norm(horiz) < 1e-6 else horiz
+        base = unit(unit(horiz) + 1.5 * np.sign(n[2] + 1e-9) * np.array([0.0, 0.0, 1.0]))
+    else:
+        base = unit(unit(horiz) + np.array([0.0, 0.0, cfg.elevation_m / cfg.distance_m]))
+    cams = []
+    for a in (0.0, np.deg2rad(cfg.spread_deg), -np.deg2rad(cfg.spread_deg)):
+        c, s = np.cos(a), np.sin(a)
+        d = np.array([c * base[0] - s * base[1], s * base[0] + c * base[1], base[2]])
+        eye = centre + cfg.distance_m * d
+        cams.append(Camera(tuple(eye), tuple(centre), cfg.width, cfg.height, cfg.vfov_deg, near=0.02))
+    return cams
+
+
+def observe_object(world, centre, normal, cfg: ObserveConfig = ObserveConfig(),
+                   noise: SensorNoise | None = None, seed: int = 0) -> ObjectObservation:
+    """Fused, cropped partial cloud around a hotspot (world frame)."""
+    rng = np.random.default_rng(seed)
+    cams = observation_cameras(centre, normal, cfg)
+    fused = fuse([capture(world, c, noise, rng) for c in cams], cfg.voxel_m)
+    keep = np.all(np.abs(fused.xyz - np.asarray(centre, dtype=np.float32)) <= cfg.crop_m, axis=1)
+    cloud = fused.subset(np.nonzero(keep)[0])
+    cloud.meta = {"crop_half_extent_m": cfg.crop_m, "voxel_m": cfg.voxel_m}
+    return ObjectObservation(PointCloud(cloud.xyz, cloud.rgb, cloud.truth, cloud.meta),
+                             np.asarray(centre, dtype=np.float64), np.array([c.eye for c in cams]))

@@ -1,0 +1,166 @@
+"""The PyBullet world: loads a :class:`SceneSpec`, exposes joints, ground truth and state save/restore.
+
+Physics model: DIRECT mode, time step 1/240 s, **no gravity** (parts keep the pose they are left in,
+like damped hinges; a pulled oven door does not fall to its stop), every joint motor replaced by a
+small friction (``JOINT_FRICTION``) — PyBullet's default velocity motors would brake every joint.
+Ground truth is read from the URDF joints as loaded (one path for generated and user scenes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houseditto.assets.scene_spec import SceneSpec
+from houseditto.conventions import PRISMATIC, REVOLUTE, closest_point_on_line, quat_to_matrix
+from houseditto.errors import InputFileError
+from houseditto.types import JointSpec
+
+TIME_STEP_S = 1.0 / 240.0
+JOINT_FRICTION = 1.0
+"""Force (N) or torque (N·m) of the velocity motor left on every joint: acts as joint friction."""
+
+
+@dataclass(frozen=True)
+class JointHandle:
+    """Where a movable joint lives in PyBullet: body unique id and joint (= child link) index."""
+
+    body: int
+    joint: int
+
+
+class PyBulletWorld:
+    """A loaded scene. ``joints`` (ground truth, world frame, at load state) and ``handles`` share order.
+
+    Use as a context manager or call :meth:`close`; each world owns its own PyBullet connection.
+    """
+
+    def __init__(self, scene: SceneSpec):
+        import pybullet as pb
+
+        self.pb = pb
+        self.scene = scene
+        self.cid = pb.connect(pb.DIRECT)
+        pb.setGravity(0, 0, 0, physicsClientId=self.cid)
+        pb.setTimeStep(TIME_STEP_S, physicsClientId=self.cid)
+        self.bodies: list[int] = []
+        for obj in scene.objects:
+            try:
+                body = pb.loadURDF(str(obj.urdf), list(obj.position), list(obj.orientation_xyzw),
+                                   useFixedBase=obj.fixed_base, globalScaling=obj.scale,
+                                   physicsClientId=self.cid)
+            except pb.error:
+                self.close()
+                where = scene.path or "scene"
+                raise InputFileError(where, f"PyBullet could not load URDF {obj.urdf}") from None
+            self.bodies.append(body)
+        self.body_to_object = {b: i for i, b in enumerate(self.bodies)}
+        self.handles: list[JointHandle] = []
+        self.joints: list[JointSpec] = []
+        self._link_part: dict[tuple[int, int], int] = {}
+        for oi, body in enumerate(self.bodies):
+            self._index_body(oi, body)
+
+    # --- loading ----------------------------------------------------------------------------------
+    def _index_body(self, object_index: int, body: int) -> None:
+        pb, cid = self.pb, self.cid
+        obj = self.scene.objects[object_index]
+        n = pb.getNumJoints(body, physicsClientId=cid)
+        infos = [pb.getJointInfo(body, j, physicsClientId=cid) for j in range(n)]
+        part_of_link: dict[int, int] = {}
+        for j, info in enumerate(infos):
+            jtype = info[2]
+            if jtype not in (pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC):
+                continue
+            pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=JOINT_FRICTION,
+                                     physicsClientId=cid)
+            part_of_link[j] = len(self.joints)
+            self.handles.append(JointHandle(body, j))
+            self.joints.append(self._joint_spec(object_index, obj, body, j, info))
+        # every link belongs to its nearest movable ancestor (a handle on a fixed joint, say)
+        for j, info in enumerate(infos):
+            k = j
+            while k >= 0 and k not in part_of_link:
+                k = infos[k][16]
+            self._link_part[(body, j)] = part_of_link.get(k, -1) if k >= 0 else -1
+
+    def _joint_spec(self, object_index, obj, body, j, info) -> JointSpec:
+        pb, cid = self.pb, self.cid
+        ls = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
+        frame_pos, frame_rot = np.asarray(ls[4]), quat_to_matrix(ls[5])
+        axis = frame_rot @ np.asarray(info[13], dtype=np.float64)
+        if np.linalg.norm(axis) < 1e-9:
+            raise InputFileError(obj.urdf, f"joint {info[1].decode()!r} has a zero axis")
+        axis /= np.linalg.norm(axis)
+        lo_aabb, hi_aabb = pb.getAABB(body, j, physicsClientId=cid)
+        centre = (np.asarray(lo_aabb) + np.asarray(hi_aabb)) / 2.0
+        jtype = REVOLUTE if info[2] == pb.JOINT_REVOLUTE else PRISMATIC
+        pivot = closest_point_on_line(centre, frame_pos, axis)
+        lower, upper = float(info[8]), float(info[9])
+        if lower > upper:  # continuous joint or no limit given: unbounded revolute
+            lower, upper = -np.inf, np.inf
+        state = pb.getJointState(body, j, physicsClientId=cid)[0]
+        return JointSpec(
+            name=f"{obj.name}/{info[1].decode()}", object_index=object_index, object_name=obj.name,
+            category=obj.category, joint_type=jtype, axis=axis, pivot=pivot, lower=lower - state,
+            upper=upper - state, child_link=info[12].decode(), link_index=j, part_centre=centre)
+
+    # --- queries ----------------------------------------------------------------------------------
+    def part_of(self, body: int, link: int) -> int:
+        """Index into :attr:`joints` of the movable part a (body, link) belongs to, -1 when static."""
+        if link < 0:
+            return -1
+        return self._link_part.get((body, link), -1)
+
+    def joint_positions(self) -> np.ndarray:
+        """(J,) current joint values (rad or m), in :attr:`joints` order."""
+        pb, cid = self.pb, self.cid
+        return np.array([pb.getJointState(h.body, h.joint, physicsClientId=cid)[0] for h in self.handles])
+
+    def set_joint_positions(self, values) -> None:
+        """Teleport every movable joint to ``values`` (J,) with zero velocity."""
+        for h, v in zip(self.handles, values, strict=True):
+            self.pb.resetJointState(h.body, h.joint, float(v), 0.0, physicsClientId=self.cid)
+
+    def hold_still(self) -> None:
+        """Zero every joint velocity (used after a pull, so the world is at rest when observed)."""
+        self.set_joint_positions(self.joint_positions())
+
+    def refresh_collision(self) -> None:
+        """Update the broadphase: ray tests see stale bounds after loading, resets and restores."""
+        self.pb.performCollisionDetection(physicsClientId=self.cid)
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            self.pb.stepSimulation(physicsClientId=self.cid)
+
+    def save_state(self) -> int:
+        """Snapshot of the physics state (≈10 ms); remove constraints made later before restoring."""
+        return self.pb.saveState(physicsClientId=self.cid)
+
+    def restore_state(self, state_id: int) -> None:
+        self.pb.restoreState(stateId=state_id, physicsClientId=self.cid)
+
+    def scene_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(min, max) (3,) world AABB of all bodies (m)."""
+        lo, hi = [], []
+        for b in self.bodies:
+            for link in range(-1, self.pb.getNumJoints(b, physicsClientId=self.cid)):
+                a, c = self.pb.getAABB(b, link, physicsClientId=self.cid)
+                lo.append(a)
+                hi.append(c)
+        return np.min(lo, axis=0), np.max(hi, axis=0)
+
+    def close(self) -> None:
+        if self.cid is not None:
+            try:
+                self.pb.disconnect(physicsClientId=self.cid)
+            finally:
+                self.cid = None
+
+    def __enter__(self) -> PyBulletWorld:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,224 @@
+"""Typed values at stage boundaries, with save/load and ``format_version``.
+
+Arrays carry their shape, dtype, unit and frame in the docstrings. Everything under ``truth`` is
+simulator ground truth, kept for training and evaluation only; the pipeline never reads it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.conventions import JOINT_TYPES, PRISMATIC
+from houseditto.errors import InputFileError
+from houseditto.io_utils import atomic_save_npz
+
+CLOUD_FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """Ground truth of one movable joint, world frame.
+
+    ``axis``: (3,) unit vector; ``pivot``: (3,) metres, the point of the axis closest to the part's
+    centre at the state the record was made (any point of the axis for prismatic joints);
+    ``lower``/``upper``: joint limits (rad or m); ``part_centre``: (3,) metres, centre of the child
+    link's bounding box at that state; ``link_index``: PyBullet link index within its body.
+    """
+
+    name: str
+    object_index: int
+    object_name: str
+    category: str
+    joint_type: str
+    axis: np.ndarray
+    pivot: np.ndarray
+    lower: float
+    upper: float
+    child_link: str
+    link_index: int
+    part_centre: np.ndarray
+
+    def __post_init__(self):
+        if self.joint_type not in JOINT_TYPES:
+            raise ValueError(f"joint {self.name}: unknown joint type {self.joint_type!r}")
+
+    @property
+    def is_prismatic(self) -> bool:
+        return self.joint_type == PRISMATIC
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        for k in ("axis", "pivot", "part_centre"):
+            d[k] = [float(x) for x in d[k]]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> JointSpec:
+        d = dict(d)
+        for k in ("axis", "pivot", "part_centre"):
+            d[k] = np.asarray(d[k], dtype=np.float64)
+        return cls(**d)
+
+
+@dataclass
+class PointTruth:
+    """Per-point simulator truth of a cloud (evaluation and training only).
+
+    ``object_index``: (N,) int32 index into the scene's objects; ``part_index``: (N,) int32 index into
+    ``joints`` of the movable part the point lies on, -1 for static geometry; ``joints``: the scene's
+    movable joints.
+    """
+
+    object_index: np.ndarray
+    part_index: np.ndarray
+    joints: list[JointSpec] = field(default_factory=list)
+
+    @property
+    def movable(self) -> np.ndarray:
+        """(N,) bool: the point lies on a movable part."""
+        return self.part_index >= 0
+
+    def subset(self, idx) -> PointTruth:
+        return PointTruth(self.object_index[idx], self.part_index[idx], self.joints)
+
+
+@dataclass
+class PointCloud:
+    """A fused, voxel-downsampled point cloud.
+
+    ``xyz``: (N, 3) float32, metres, world frame (z up); ``rgb``: (N, 3) float32 in [0, 1];
+    ``truth``: optional per-point ground truth; ``meta``: JSON-serialisable facts about how it was made.
+    """
+
+    xyz: np.ndarray
+    rgb: np.ndarray
+    truth: PointTruth | None = None
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.xyz = np.asarray(self.xyz, dtype=np.float32).reshape(-1, 3)
+        self.rgb = np.asarray(self.rgb, dtype=np.float32).reshape(-1, 3)
+        if len(self.xyz) != len(self.rgb):
+            raise ValueError(f"xyz has {len(self.xyz)} points but rgb has {len(self.rgb)}")
+
+    def __len__(self) -> int:
+        return len(self.xyz)
+
+    @property
+    def points6(self) -> np.ndarray:
+        """(N, 6) float32 xyz + rgb, the network input layout."""
+        return np.concatenate([self.xyz, self.rgb], axis=1)
+
+    def subset(self, idx) -> PointCloud:
+        truth = self.truth.subset(idx) if self.truth is not None else None
+        return type(self)(self.xyz[idx], self.rgb[idx], truth, dict(self.meta))
+
+    def save(self, path: str | Path) -> None:
+        """Write a compressed ``.npz`` (atomic)."""
+        arrays = {
+            "format_version": np.array(CLOUD_FORMAT_VERSION),
+            "kind": np.array(type(self).__name__),
+            "xyz": self.xyz,
+            "rgb": self.rgb,
+            "meta_json": np.array(json.dumps(self.meta)),
+        }
+        if self.truth is not None:
+            arrays["truth_object_index"] = self.truth.object_index.astype(np.int32)
+            arrays["truth_part_index"] = self.truth.part_index.astype(np.int32)
+            arrays["truth_joints_json"] = np.array(json.dumps([j.to_dict() for j in self.truth.joints]))
+        atomic_save_npz(path, **arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> PointCloud:
+        """Read a cloud written by :meth:`save`; bad files raise :class:`InputFileError`."""
+        path = Path(path)
+        if not path.is_file():
+            raise InputFileError(path, "no such file")
+        try:
+            z = np.load(path, allow_pickle=False)
+        except Exception as exc:  # noqa: BLE001 - any unreadable file is the user's input error
+            raise InputFileError(path, f"not a readable .npz file ({exc.__class__.__name__})") from None
+        with z:
+            for key in ("format_version", "xyz", "rgb"):
+                if key not in z:
+                    raise InputFileError(path, f"missing array {key!r}; not a houseditto cloud")
+            version = int(z["format_version"])
+            if version != CLOUD_FORMAT_VERSION:
+                raise InputFileError(path, f"format_version {version} is not supported")
+            xyz, rgb = z["xyz"], z["rgb"]
+            if xyz.ndim != 2 or xyz.shape[1] != 3 or rgb.shape != xyz.shape:
+                raise InputFileError(path, f"xyz/rgb must be (N, 3), got {xyz.shape} and {rgb.shape}")
+            if len(xyz) == 0:
+                raise InputFileError(path, "the cloud is empty")
+            if not np.isfinite(xyz).all():
+                raise InputFileError(path, "xyz holds NaN or infinite values")
+            truth = None
+            if "truth_part_index" in z:
+                joints = [JointSpec.from_dict(d) for d in json.loads(str(z["truth_joints_json"]))]
+                truth = PointTruth(z["truth_object_index"], z["truth_part_index"], joints)
+            meta = json.loads(str(z["meta_json"])) if "meta_json" in z else {}
+        return cls(xyz, rgb, truth, meta)
+
+
+class ScenePointCloud(PointCloud):
+    """The scan of a whole scene (world frame); ``meta['viewpoints']`` lists the camera eyes used."""
+
+
+@dataclass
+class ObjectObservation:
+    """Fused partial cloud of the surroundings of a hotspot, from front / left / right cameras.
+
+    ``cloud``: world frame, cropped to a box of half-size ``meta['crop_half_extent_m']`` around
+    ``centre`` (3,) metres; ``camera_eyes``: (V, 3) metres.
+    """
+
+    cloud: PointCloud
+    centre: np.ndarray
+    camera_eyes: np.ndarray
+
+
+@dataclass(frozen=True)
+class PullObservation:
+    """What a robot observes of one pull (no simulator truth).
+
+    ``contact_before`` / ``contact_after``: (3,) metres, world frame, the gripper's contact point;
+    ``gripper_displacement_m``: straight-line distance between them; ``path_length_m``: distance the
+    contact travelled; ``stalled``: the pull stopped because the contact stopped progressing;
+    ``grasped``: a part was touched and linked at the contact point.
+    """
+
+    grasped: bool
+    contact_before: np.ndarray
+    contact_after: np.ndarray
+    gripper_displacement_m: float
+    path_length_m: float
+    stalled: bool
+    steps: int
+
+
+@dataclass(frozen=True)
+class PullTruth:
+    """Simulator truth of one pull: state change of every movable joint (rad or m), by joint name."""
+
+    joint_deltas: dict[str, float]
+    touched_object: int
+    touched_part: int
+
+    def moved_joints(self, joints: list[JointSpec], rev_thresh: float, pri_thresh: float) -> list[int]:
+        """Indices into ``joints`` of the parts that moved past the thresholds (rad, m)."""
+        out = []
+        for i, j in enumerate(joints):
+            d = abs(self.joint_deltas.get(j.name, 0.0))
+            if d > (pri_thresh if j.is_prismatic else rev_thresh):
+                out.append(i)
+        return out
+
+
+@dataclass(frozen=True)
+class PullResult:
+    observed: PullObservation
+    truth: PullTruth

@@ -1,0 +1,1 @@
+"""Visualisation helpers (offline HTML point-cloud viewer)."""
