@@ -37,8 +37,13 @@ class IcpResult:
 
 
 def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: int = 50, trim: float = 0.2,
-        inlier_m: float = 0.01, tol_m: float = 1e-6) -> IcpResult:
-    """Trimmed point-to-point ICP (the worst ``trim`` fraction of pairs dropped each iteration)."""
+        inlier_m: float = 0.01, tol_m: float = 1e-6, anchor: tuple | None = None) -> IcpResult:
+    """Trimmed point-to-point ICP (the worst ``trim`` fraction of pairs dropped each iteration).
+
+    ``anchor = (a_src (3,), a_dst (3,), weight)`` adds one known correspondence (e.g. the gripper's
+    contact point before and after a pull) carrying ``weight`` of the total weight; it pins the
+    in-plane sliding that flat fronts otherwise allow.
+    """
     from scipy.spatial import cKDTree
 
     src = np.asarray(src, dtype=np.float64)
@@ -52,7 +57,13 @@ def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: 
         moved = src @ r.T + t
         dist, idx = tree.query(moved)
         order = np.argpartition(dist, keep_n - 1)[:keep_n]
-        r, t = kabsch(src[order], dst[idx[order]])
+        a, b = src[order], dst[idx[order]]
+        w = np.ones(len(a))
+        if anchor is not None:
+            a = np.vstack([a, anchor[0]])
+            b = np.vstack([b, anchor[1]])
+            w = np.append(w, anchor[2] / (1.0 - anchor[2]) * len(w))
+        r, t = kabsch(a, b, w)
         err = float(np.sqrt(np.mean(dist[order] ** 2)))
         if abs(prev - err) < tol_m:
             break
@@ -67,6 +78,38 @@ def best_icp(src: np.ndarray, dst: np.ndarray, **kw) -> IcpResult:
     a = icp(src, dst, **kw)
     b = icp(src, dst, init_t=np.mean(dst, axis=0) - np.mean(src, axis=0), **kw)
     return a if a.rmse_m <= b.rmse_m else b
+
+
+def fit_part_motion(src: np.ndarray, dst: np.ndarray, contact_before, contact_after,
+                    anchor_weight: float = 0.1, inlier_m: float = 0.015,
+                    angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0), start_points: int = 600) -> IcpResult:
+    """Rigid motion of a moving part from its points before (``src``) and after (``dst``) a pull.
+
+    Multi-start ICP anchored at the gripper contact (``contact_before`` ↦ ``contact_after``, both
+    observed by the robot): starts rotate about each principal axis of ``src`` through the contact by
+    the given angles (both signs) and then translate the contact onto its after position. The start
+    with the most inliers (then the lowest residual) on ``start_points`` evenly spaced source points
+    wins and is refined on all of them; partial overlap (a drawer's tray appearing
+    after opening) does not bias it the way a centroid start does.
+    """
+    from scipy.spatial.transform import Rotation
+
+    src = np.asarray(src, dtype=np.float64)
+    c0, c1 = np.asarray(contact_before, dtype=np.float64), np.asarray(contact_after, dtype=np.float64)
+    _, _, vt = np.linalg.svd(src - src.mean(axis=0), full_matrices=False)
+    starts = [np.eye(3)]
+    for axis in vt:
+        for a in angles_deg[1:]:
+            for sign in (-1.0, 1.0):
+                starts.append(Rotation.from_rotvec(axis * sign * np.deg2rad(a)).as_matrix())
+    anchor = (c0, c1, anchor_weight)
+    coarse = src[np.linspace(0, len(src) - 1, min(len(src), start_points)).astype(int)]
+    best = None
+    for r0 in starts:
+        fit = icp(coarse, dst, r0, c1 - r0 @ c0, iterations=25, inlier_m=inlier_m, anchor=anchor)
+        if best is None or (fit.inlier_ratio, -fit.rmse_m) > (best.inlier_ratio, -best.rmse_m):
+            best = fit
+    return icp(src, dst, best.rotation, best.translation, iterations=100, inlier_m=inlier_m, anchor=anchor)
 
 
 @dataclass(frozen=True)

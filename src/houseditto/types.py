@@ -140,7 +140,7 @@ class PointCloud:
             raise InputFileError(path, "no such file")
         try:
             z = np.load(path, allow_pickle=False)
-        except Exception as exc:  # noqa: BLE001 - any unreadable file is the user's input error
+        except Exception as exc:
             raise InputFileError(path, f"not a readable .npz file ({exc.__class__.__name__})") from None
         with z:
             for key in ("format_version", "xyz", "rgb"):

@@ -144,7 +144,8 @@ def _try_wall(model, room, layout, rng, host: Placed | None = None) -> Placed | 
             z = 0.0 if host is None else float(host.hi[2])
             pos = np.array([xy[0], xy[1], z])
             wlo, whi = _aabb(model, pos, yaw)
-            if host is not None and not (np.all(wlo[:2] >= host.lo[:2] - 1e-6) and np.all(whi[:2] <= host.hi[:2] + 1e-6)):
+            on_host = host is None or (np.all(wlo[:2] >= host.lo[:2] - 1e-6) and np.all(whi[:2] <= host.hi[:2] + 1e-6))
+            if not on_host:
                 continue
             zone = _front_zone(wlo, whi, n) if model.joints else None
             if layout.free(wlo, whi, zone, None if host is None else (host.lo, host.hi)):
@@ -154,13 +155,12 @@ def _try_wall(model, room, layout, rng, host: Placed | None = None) -> Placed | 
 
 
 def _try_free(model, room, layout, rng) -> Placed | None:
-    lo, hi = model.bounds()
+    margin = np.array([0.5, 0.5, 0.0])  # room to walk around a free-standing table
     for _ in range(40):
         yaw = float(rng.choice([0.0, np.pi / 2]))
         pos = np.array([rng.uniform(room.x0 + 0.8, room.x1 - 0.8), rng.uniform(room.y0 + 0.8, room.y1 - 0.8), 0.0])
         wlo, whi = _aabb(model, pos, yaw)
-        grown = (wlo - [0.5, 0.5, 0], whi + [0.5, 0.5, 0])
-        if layout.free(*grown):
+        if layout.free(wlo - margin, whi + margin):
             layout.add(wlo, whi)
             return Placed(model, pos, yaw, wlo, whi)
     return None
@@ -239,8 +239,8 @@ def _structure(rooms: list[Room], doorways, name: str) -> ArticulatedModel:
 def _merge_lines(lines: set[tuple]) -> list[tuple]:
     """Merge collinear overlapping wall centre-lines (axis, coordinate, start, end)."""
     out = []
-    for axis, c in sorted({(l[0], round(l[1], 6)) for l in lines}):
-        spans = sorted((l[2], l[3]) for l in lines if l[0] == axis and abs(l[1] - c) < 1e-6)
+    for axis, c in sorted({(ln[0], round(ln[1], 6)) for ln in lines}):
+        spans = sorted((ln[2], ln[3]) for ln in lines if ln[0] == axis and abs(ln[1] - c) < 1e-6)
         cur = list(spans[0])
         for s, e in spans[1:]:
             if s <= cur[1] + 1e-6:

@@ -8,6 +8,7 @@ positive joint value, limits ``[0, upper]``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -57,12 +58,12 @@ class Front:
         """Split bottom-to-top into rows with the given height fractions, leaving fronts gaps."""
         f = np.asarray(fractions, dtype=float) / np.sum(fractions)
         edges = self.z0 + np.concatenate([[0.0], np.cumsum(f)]) * self.height
-        return [Front(self.y0, self.y1, a + GAP_M / 2, b - GAP_M / 2) for a, b in zip(edges[:-1], edges[1:])]
+        return [Front(self.y0, self.y1, a + GAP_M / 2, b - GAP_M / 2) for a, b in pairwise(edges)]
 
     def columns(self, n: int) -> list[Front]:
         """Split left (−y) to right (+y) into ``n`` equal columns."""
         edges = np.linspace(self.y0, self.y1, n + 1)
-        return [Front(a + GAP_M / 2, b - GAP_M / 2, self.z0, self.z1) for a, b in zip(edges[:-1], edges[1:])]
+        return [Front(a + GAP_M / 2, b - GAP_M / 2, self.z0, self.z1) for a, b in pairwise(edges)]
 
 
 class ModelBuilder:

@@ -61,7 +61,7 @@ class FloatingBallGripper:
         starts, ends = [], []
         for off in ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)):
             o = np.asarray(point) + BALL_RADIUS_M * (off[0] * a + off[1] * b)
-            starts.append(o + n * (BALL_RADIUS_M + 0.005))
+            starts.append(o + n * 0.002)  # rays that start inside a solid report no hit: start close
             ends.append(o + n * (BALL_RADIUS_M + self.cfg.clearance_m))
         hits = pb.rayTestBatch([list(s) for s in starts], [list(e) for e in ends], physicsClientId=cid)
         return all(h[0] < 0 for h in hits)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houseditto.conventions import closest_point_on_line, unit
+from houseditto.conventions import closest_point_on_line, quat_to_matrix, unit
 from houseditto.geometry import estimate_normals
 from houseditto.types import JointSpec, ObjectObservation
 
@@ -59,3 +59,11 @@ def pull_open(gripper, obs: ObjectObservation, part: int, joint: JointSpec, dist
         if res.observed.grasped:
             return res
     return None
+
+
+def part_front_normal(world, joint: JointSpec) -> np.ndarray:
+    """(3,) outward direction of a generated part's front: the object's +x, or up for lids."""
+    if joint.child_link.startswith("lid"):
+        return np.array([0.0, 0.0, 1.0])
+    obj = world.scene.objects[joint.object_index]
+    return quat_to_matrix(obj.orientation_xyzw) @ np.array([1.0, 0.0, 0.0])

@@ -79,7 +79,7 @@ class PyBulletWorld:
             self.handles.append(JointHandle(body, j))
             self.joints.append(self._joint_spec(object_index, obj, body, j, info))
         # every link belongs to its nearest movable ancestor (a handle on a fixed joint, say)
-        for j, info in enumerate(infos):
+        for j in range(n):
             k = j
             while k >= 0 and k not in part_of_link:
                 k = infos[k][16]

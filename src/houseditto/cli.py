@@ -1,0 +1,114 @@
+"""``houseditto <verb>``: thin commands over library calls.
+
+Imports of numpy/pybullet/torch happen inside the verbs, so ``houseditto --help`` is fast. User
+mistakes print ``error: <file>: <problem>`` and exit with status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _cmd_scene(args) -> int:
+    from houseditto.assets.apartment import split_seed, write_apartment, write_object_scene
+
+    if args.category:
+        path = write_object_scene(args.category, args.seed, args.out)
+    else:
+        seed = split_seed(args.split, args.seed)
+        path = write_apartment(seed, args.out, args.rooms)
+    from houseditto.assets.scene_spec import load_scene
+
+    spec = load_scene(path)
+    _say(args, f"wrote {path} ({len(spec.objects)} objects)")
+    return 0
+
+
+def _cmd_scan(args) -> int:
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.sim.camera import SensorNoise
+    from houseditto.sim.sensing import ScanConfig, scan_scene
+    from houseditto.sim.world import PyBulletWorld
+
+    cfg = ScanConfig(stride_m=args.stride, width=args.width, height=args.height, voxel_m=args.voxel)
+    with PyBulletWorld(load_scene(args.scene)) as world:
+        cloud = scan_scene(world, cfg, SensorNoise() if args.noise else None, args.seed, progress=not args.quiet)
+    cloud.save(args.out)
+    _say(args, f"wrote {args.out}: {len(cloud):,} points from {cloud.meta['renders']} views")
+    return 0
+
+
+def _cmd_view(args) -> int:
+    from houseditto.types import PointCloud
+    from houseditto.viz.scene_views import write_cloud_viewer
+
+    cloud = PointCloud.load(args.cloud)
+    out = Path(args.out) if args.out else Path(args.cloud).with_suffix(".html")
+    write_cloud_viewer(cloud, out, Path(args.cloud).name)
+    _say(args, f"wrote {out}")
+    return 0
+
+
+def _say(args, msg: str) -> None:
+    if not getattr(args, "quiet", False):
+        print(msg)
+
+
+def _categories() -> list[str]:
+    from houseditto.assets.furniture import ARTICULATED
+
+    return list(ARTICULATED)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="houseditto", description="Build the articulation model of an indoor scene by interacting with it.")
+    p.add_argument("--quiet", action="store_true", help="no progress bars or messages")
+    sub = p.add_subparsers(dest="verb", required=True, metavar="VERB")
+
+    s = sub.add_parser("scene", help="generate an apartment (or one object) as DIR/scene.json + URDFs")
+    s.add_argument("--seed", type=int, default=0, help="scene index within the split (default 0)")
+    s.add_argument("--split", choices=["train", "val", "test"], default="test")
+    s.add_argument("--rooms", type=int, default=None, choices=range(1, 7), metavar="{1..6}",
+                   help="number of rooms (default: from the seed)")
+    s.add_argument("--category", default=None, choices=_categories(), metavar="CATEGORY",
+                   help="write a single object of this category instead: " + ", ".join(_categories()))
+    s.add_argument("--out", required=True, help="output folder")
+    s.set_defaults(func=_cmd_scene)
+
+    s = sub.add_parser("scan", help="scan a scene into a fused point cloud (.npz)")
+    s.add_argument("scene", help="scene.json or a folder holding one")
+    s.add_argument("--out", required=True, help="output .npz")
+    s.add_argument("--stride", type=float, default=2.0, help="viewpoint grid stride in metres")
+    s.add_argument("--width", type=int, default=640)
+    s.add_argument("--height", type=int, default=480)
+    s.add_argument("--voxel", type=float, default=0.015, help="voxel size in metres")
+    s.add_argument("--noise", action="store_true", help="apply the sensor-noise model")
+    s.add_argument("--seed", type=int, default=0, help="noise seed")
+    s.set_defaults(func=_cmd_scan)
+
+    s = sub.add_parser("view", help="write a self-contained HTML viewer of a cloud (.npz)")
+    s.add_argument("cloud", help="a .npz written by `houseditto scan`")
+    s.add_argument("--out", default=None, help="output .html (default: beside the cloud)")
+    s.set_defaults(func=_cmd_view)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from houseditto.errors import HousedittoError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except HousedittoError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Viewer pages for houseditto values: a scan with its ground-truth parts and joint axes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.types import PointCloud
+from houseditto.viz.html_viewer import Arrow, CloudLayer, write_viewer_html
+
+STATIC_GREY = (0.6, 0.6, 0.6)
+
+
+def part_colours(n: int) -> np.ndarray:
+    """(n, 3) distinct, saturated rgb colours (golden-ratio hues), deterministic."""
+    import colorsys
+
+    return np.array([colorsys.hsv_to_rgb((0.61803398875 * i) % 1.0, 0.85, 0.95) for i in range(n)])
+
+
+def truth_layer(cloud: PointCloud) -> CloudLayer:
+    """Static points grey, each movable part in its own colour."""
+    part = cloud.truth.part_index
+    colours = np.tile(np.asarray(STATIC_GREY, dtype=np.float64), (len(cloud), 1))
+    pal = part_colours(max(len(cloud.truth.joints), 1))
+    colours[part >= 0] = pal[part[part >= 0]]
+    return CloudLayer("ground-truth parts", cloud.xyz, colours, visible=False)
+
+
+def joint_arrows(cloud: PointCloud) -> list[Arrow]:
+    pal = part_colours(max(len(cloud.truth.joints), 1))
+    return [Arrow(j.pivot, j.axis, 0.4 if j.is_prismatic else 0.6, tuple(pal[i]), f"{j.name} ({j.joint_type})")
+            for i, j in enumerate(cloud.truth.joints)]
+
+
+def write_cloud_viewer(cloud: PointCloud, path: str | Path, title: str) -> Path:
+    """A page with the cloud in colour and, when it has truth, its parts and joint axes."""
+    layers = [CloudLayer("rgb", cloud.xyz, cloud.rgb)]
+    arrows: list[Arrow] = []
+    info = {"points": f"{len(cloud):,}"}
+    if cloud.meta.get("renders"):
+        info["renders"] = str(cloud.meta["renders"])
+    if cloud.truth is not None:
+        layers.append(truth_layer(cloud))
+        arrows = joint_arrows(cloud)
+        info["movable parts (truth)"] = str(len(cloud.truth.joints))
+    write_viewer_html(path, layers, title, arrows, info)
+    return Path(path)

@@ -1,0 +1,85 @@
+"""Rendering and back-projection: points land on known faces; fusion and voxels behave."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from houseditto.assets.parts import FRONT_M
+from houseditto.assets.scene_spec import load_scene
+from houseditto.sim.camera import Camera, SensorNoise, capture, fuse, voxel_downsample
+from houseditto.sim.world import PyBulletWorld
+from houseditto.types import PointCloud, PointTruth
+
+
+def test_backprojected_front_face_is_exact(object_scene_factory):
+    """A camera square in front of a drawer chest sees its drawer fronts at the known x, within 0.5 mm."""
+    path = object_scene_factory("drawer_chest", 1)
+    with PyBulletWorld(load_scene(path)) as world:
+        j = world.joints[0]
+        frame = world.pb.getLinkState(world.bodies[-1], j.link_index, physicsClientId=world.cid)[4]
+        front_x = frame[0] + FRONT_M / 2  # the drawer front's outer face (link frame at the panel centre)
+        cam = Camera((2.0, 0.0, j.pivot[2]), (0.0, 0.0, j.pivot[2]), 320, 240, 40.0)
+        cloud = capture(world, cam)
+        on_part = cloud.truth.part_index >= 0
+        xs = cloud.xyz[on_part, 0]
+        face = np.abs(xs - front_x) < 0.005  # handles stand proud of the face
+        assert face.sum() > 1000
+        assert np.max(np.abs(xs[face] - front_x)) < 5e-4
+        # segmentation: every point labelled with a part is inside that part's bounding box
+        for k in np.unique(cloud.truth.part_index[on_part]):
+            lo, hi = world.pb.getAABB(world.bodies[-1], world.joints[k].link_index, physicsClientId=world.cid)
+            pts = cloud.xyz[cloud.truth.part_index == k]
+            assert np.all(pts >= np.asarray(lo) - 1e-3) and np.all(pts <= np.asarray(hi) + 1e-3)
+
+
+def test_fixed_joint_handle_pixels_belong_to_the_moving_door(mesh_scene):
+    with PyBulletWorld(load_scene(mesh_scene)) as world:
+        assert len(world.joints) == 1  # the fixed handle joint is not a part
+        body = world.bodies[0]
+        assert world.part_of(body, 1) == 0  # handle link -> its movable ancestor, the door
+        cloud = capture(world, Camera((1.5, -0.2, 0.5), (0.0, 0.0, 0.4), 320, 240, 60.0))
+        handle = cloud.xyz[:, 0] > 0.275  # only the handle stands proud of the door face (x = 0.27)
+        assert handle.sum() > 20
+        assert np.all(cloud.truth.part_index[handle] == 0)
+
+
+def test_voxel_downsample_keeps_one_real_point_per_voxel():
+    rng = np.random.default_rng(0)
+    xyz = rng.uniform(0, 0.1, (5000, 3))
+    cloud = PointCloud(xyz, np.zeros_like(xyz), PointTruth(np.zeros(5000, np.int32), np.arange(5000) % 3 - 1))
+    down = voxel_downsample(cloud, 0.02)
+    keys = np.floor(down.xyz / 0.02).astype(int)
+    assert len(np.unique(keys, axis=0)) == len(down) == 125
+    idx = [int(np.flatnonzero(np.all(xyz.astype(np.float32) == p, axis=1))[0]) for p in down.xyz[:20]]
+    np.testing.assert_array_equal(down.truth.part_index[:20], np.arange(5000)[idx] % 3 - 1)
+
+
+def test_fusion_of_two_views_covers_more_and_noise_is_seeded(object_scene_factory):
+    with PyBulletWorld(load_scene(object_scene_factory("base_cabinet", 2))) as world:
+        a = capture(world, Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0))
+        b = capture(world, Camera((1.5, -1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0))
+        fused = fuse([a, b], 0.01)
+        assert len(fused) > max(len(voxel_downsample(a, 0.01)), len(voxel_downsample(b, 0.01)))
+        noise = SensorNoise(depth_sigma_m=0.005, missing_fraction=0.2)
+        n1 = capture(world, Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0), noise, np.random.default_rng(3))
+        n2 = capture(world, Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0), noise, np.random.default_rng(3))
+        np.testing.assert_array_equal(n1.xyz, n2.xyz)
+        assert len(n1) == pytest.approx(0.8 * len(a), rel=0.05)
+
+
+def test_cloud_save_load_round_trip_and_bad_files(tmp_path):
+    from houseditto.errors import InputFileError
+
+    cloud = PointCloud(np.ones((4, 3)), np.zeros((4, 3)), PointTruth(np.zeros(4, np.int32), -np.ones(4, np.int32)),
+                       {"a": 1})
+    cloud.save(tmp_path / "c.npz")
+    back = PointCloud.load(tmp_path / "c.npz")
+    np.testing.assert_array_equal(back.xyz, cloud.xyz)
+    assert back.meta == {"a": 1} and back.truth.part_index.tolist() == [-1] * 4
+    (tmp_path / "bad.npz").write_text("not a zip")
+    with pytest.raises(InputFileError, match=r"bad\.npz: not a readable"):
+        PointCloud.load(tmp_path / "bad.npz")
+    np.savez(tmp_path / "nan.npz", format_version=1, xyz=np.full((2, 3), np.nan), rgb=np.zeros((2, 3)))
+    with pytest.raises(InputFileError, match="NaN"):
+        PointCloud.load(tmp_path / "nan.npz")

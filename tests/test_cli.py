@@ -1,0 +1,47 @@
+"""The command line: fast help, and scene → scan → view on a real (tiny) run."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from houseditto.cli import main
+from houseditto.types import ScenePointCloud
+
+
+def test_help_is_fast_and_lists_the_verbs():
+    t = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "houseditto.cli", "--help"], capture_output=True, text=True,
+                         check=True).stdout
+    assert time.perf_counter() - t < 2.0  # includes interpreter start-up; the import itself is ~15 ms
+    for verb in ("scene", "scan", "view"):
+        assert verb in out
+    mods = subprocess.run([sys.executable, "-c", "import houseditto.cli, sys; "
+                           "print(sorted(m for m in ('torch','pybullet','numpy','scipy') if m in sys.modules))"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert mods == "[]"
+
+
+def test_scene_scan_view_round_trip(tmp_path, capsys):
+    scene_dir = tmp_path / "scene"
+    assert main(["scene", "--category", "nightstand", "--seed", "3", "--out", str(scene_dir)]) == 0
+    doc = json.loads((scene_dir / "scene.json").read_text())
+    assert doc["format_version"] == 1 and [o["category"] for o in doc["objects"]] == ["structure", "nightstand"]
+    scan = tmp_path / "scan.npz"
+    assert main(["--quiet", "scan", str(scene_dir), "--out", str(scan), "--width", "160", "--height", "120"]) == 0
+    cloud = ScenePointCloud.load(scan)
+    assert len(cloud) > 1000 and cloud.truth is not None
+    assert set(np.unique(cloud.truth.part_index)) == {-1, 0, 1}  # floor/carcass, drawer, door all seen
+    assert main(["--quiet", "view", str(scan)]) == 0
+    page = (tmp_path / "scan.html").read_text()
+    assert "nightstand_0/drawer_1_joint" in page and "https://" not in page
+
+
+def test_apartment_scene_from_a_split(tmp_path):
+    assert main(["--quiet", "scene", "--split", "val", "--seed", "2", "--rooms", "2", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "scene.json").read_text())
+    assert doc["meta"]["seed"] == 1_000_002 and len(doc["meta"]["rooms"]) == 2

@@ -1,0 +1,69 @@
+"""Kabsch, ICP and screw extraction on synthetic motions with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, point_line_distance
+from houseditto.geometry import best_icp, estimate_normals, kabsch, screw_from_motion
+
+
+def _slab(rng, n=3000):
+    """Points on the faces of a 0.6 × 0.02 × 0.8 m door slab plus a handle (not symmetric)."""
+    pts = rng.uniform([-0.01, 0, 0], [0.01, 0.6, 0.8], (n, 3))
+    face = rng.integers(0, 3, n)
+    pts[face == 0, 0] = 0.01
+    pts[face == 1, 1] = rng.choice([0.0, 0.6], (face == 1).sum())
+    handle = rng.uniform([0.01, 0.5, 0.3], [0.04, 0.52, 0.5], (200, 3))
+    return np.concatenate([pts, handle])
+
+
+def test_kabsch_recovers_exact_motion():
+    rng = np.random.default_rng(0)
+    src = rng.normal(size=(50, 3))
+    r = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()
+    t = np.array([0.1, 2.0, -0.5])
+    r_est, t_est = kabsch(src, src @ r.T + t)
+    np.testing.assert_allclose(r_est, r, atol=1e-10)
+    np.testing.assert_allclose(t_est, t, atol=1e-10)
+
+
+def test_screw_of_a_hinge_rotation():
+    pivot, axis, angle = np.array([1.0, 2.0, 0.0]), np.array([0.0, 0.0, 1.0]), np.deg2rad(30)
+    r = Rotation.from_rotvec(axis * angle).as_matrix()
+    t = pivot - r @ pivot
+    s = screw_from_motion(r, t, centre=[1.3, 2.0, 0.4])
+    assert s.joint_type == REVOLUTE
+    assert np.rad2deg(axis_angle_error(s.axis, axis)) < 1e-6
+    assert point_line_distance(s.pivot, pivot, axis) < 1e-9
+    np.testing.assert_allclose(s.pivot, [1.0, 2.0, 0.4], atol=1e-9)  # closest to the centre
+    assert s.state == pytest.approx(angle)
+
+
+def test_screw_of_a_translation():
+    s = screw_from_motion(np.eye(3), np.array([0.0, 0.25, 0.0]), centre=[0, 0, 0])
+    assert s.joint_type == PRISMATIC
+    np.testing.assert_allclose(s.axis, [0, 1, 0])
+    assert s.state == pytest.approx(0.25)
+
+
+def test_icp_recovers_a_door_opening_from_resampled_points():
+    rng = np.random.default_rng(1)
+    before, after_src = _slab(rng), _slab(rng)  # two different samplings of the same door
+    r = Rotation.from_rotvec([0, 0, np.deg2rad(25)]).as_matrix()
+    after = after_src @ r.T
+    fit = best_icp(before, after)
+    s = screw_from_motion(fit.rotation, fit.translation, before.mean(axis=0))
+    assert s.joint_type == REVOLUTE
+    assert np.rad2deg(axis_angle_error(s.axis, [0, 0, 1])) < 1.0
+    assert np.rad2deg(abs(s.state)) == pytest.approx(25.0, abs=0.5)
+    assert fit.rmse_m < 0.01
+
+
+def test_normals_face_the_camera():
+    rng = np.random.default_rng(2)
+    xyz = np.c_[rng.uniform(0, 1, 500), rng.uniform(0, 1, 500), np.zeros(500)]
+    n = estimate_normals(xyz, eyes=[[0.5, 0.5, 2.0]])
+    assert np.all(n[:, 2] > 0.99)

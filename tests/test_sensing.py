@@ -1,0 +1,35 @@
+"""Scene scans and object observations."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from houseditto.assets.scene_spec import load_scene
+from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object, scan_scene, scan_viewpoints
+from houseditto.sim.world import PyBulletWorld
+
+
+def test_room_scan_sees_every_part_with_few_renders(one_room_apartment):
+    with PyBulletWorld(load_scene(one_room_apartment)) as world:
+        cfg = ScanConfig(width=320, height=240)
+        cams = scan_viewpoints(world, cfg)
+        room = world.scene.meta["rooms"][0]
+        area = (room["x1"] - room["x0"]) * (room["y1"] - room["y0"])
+        assert len(cams) <= 6 * np.ceil(area / 4.0 + 1)  # ~one eye per 4 m², six yaws each
+        scan = scan_scene(world, cfg)
+        seen = np.bincount(scan.truth.part_index[scan.truth.part_index >= 0], minlength=len(world.joints))
+        assert np.all(seen > 20), [j.name for j, n in zip(world.joints, seen) if n <= 20]
+        keys = np.floor(scan.xyz / cfg.voxel_m).astype(np.int64)
+        assert len(np.unique(keys, axis=0)) == len(scan)  # one point per 1.5 cm voxel
+        assert scan.meta["renders"] == len(cams)
+
+
+def test_object_observation_is_cropped_and_centred(object_scene_factory):
+    with PyBulletWorld(load_scene(object_scene_factory("refrigerator", 1))) as world:
+        j = world.joints[0]
+        cfg = ObserveConfig(crop_m=0.5)
+        obs = observe_object(world, j.part_centre, [1, 0, 0], cfg)
+        assert len(obs.camera_eyes) == 3
+        np.testing.assert_allclose(np.linalg.norm(obs.camera_eyes - j.part_centre, axis=1), cfg.distance_m)
+        assert np.all(np.abs(obs.cloud.xyz - j.part_centre) <= 0.5 + 1e-6)
+        assert (obs.cloud.truth.part_index == 0).mean() > 0.3
