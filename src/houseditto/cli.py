@@ -51,6 +51,44 @@ def _cmd_view(args) -> int:
     return 0
 
 
+def _parse_range(text: str) -> range:
+    """'0:400' → range(0, 400); '7' → range(7, 8)."""
+    try:
+        if ":" in text:
+            a, b = text.split(":", 1)
+            r = range(int(a), int(b))
+        else:
+            r = range(int(text), int(text) + 1)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected START:END or an index, got {text!r}") from None
+    if len(r) == 0:
+        raise argparse.ArgumentTypeError(f"empty scene range {text!r}")
+    return r
+
+
+def _cmd_collect(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.assets.apartment import split_seed
+    from houseditto.data.collect import collect
+    from houseditto.data.exploration import CollectConfig
+
+    cfg = replace(CollectConfig(), tries=args.tries, max_parts=args.max_parts)
+    seeds = [split_seed(args.split, i) for i in args.scenes]
+    m = collect(args.out, args.split, seeds, cfg, args.executor, args.workers, progress=not args.quiet)
+    c = m["counts"]
+    _say(args, f"{args.out}: {c['scenes']} scenes, {c['tries']} tries ({c['positive_tries']} positive), "
+               f"{c['articulation_samples']} articulation samples, {len(m['scene_seeds']['failed'])} failed")
+    return 0
+
+
+def _cmd_data_stats(args) -> int:
+    from houseditto.data.stats import dataset_stats, format_stats
+
+    print(format_stats(dataset_stats(args.dir)))
+    return 0
+
+
 def _say(args, msg: str) -> None:
     if not getattr(args, "quiet", False):
         print(msg)
@@ -88,6 +126,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--noise", action="store_true", help="apply the sensor-noise model")
     s.add_argument("--seed", type=int, default=0, help="noise seed")
     s.set_defaults(func=_cmd_scan)
+
+    s = sub.add_parser("collect", help="exploration-driven data collection (resumable)")
+    s.add_argument("--split", choices=["train", "val", "test"], required=True)
+    s.add_argument("--scenes", type=_parse_range, required=True, help="scene indices START:END within the split")
+    s.add_argument("--out", required=True, help="dataset folder (rerun to resume)")
+    s.add_argument("--executor", choices=["local", "ray"], default="local")
+    s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    s.add_argument("--tries", type=int, default=250, help="interaction points tried per scene")
+    s.add_argument("--max-parts", type=int, default=6, help="parts per scene given articulation samples")
+    s.set_defaults(func=_cmd_collect)
+
+    s = sub.add_parser("data", help="dataset tools")
+    data_sub = s.add_subparsers(dest="data_verb", required=True, metavar="TOOL")
+    d = data_sub.add_parser("stats", help="class balance, per-category counts, motion histograms")
+    d.add_argument("dir", help="a dataset folder written by `houseditto collect`")
+    d.set_defaults(func=_cmd_data_stats)
 
     s = sub.add_parser("view", help="write a self-contained HTML viewer of a cloud (.npz)")
     s.add_argument("cloud", help="a .npz written by `houseditto scan`")

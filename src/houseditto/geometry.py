@@ -146,20 +146,22 @@ def screw_from_motion(r: np.ndarray, t: np.ndarray, centre, revolute_min_rad: fl
     return Screw(REVOLUTE, u, q, angle)
 
 
-def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12) -> np.ndarray:
-    """(N, 3) unit normals by PCA of the ``k`` nearest neighbours, flipped towards the nearest of the
-    camera ``eyes`` (V, 3) that saw the cloud (metres, world frame)."""
+def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndarray | None = None) -> np.ndarray:
+    """Unit normals by PCA of the ``k`` nearest neighbours, flipped towards the nearest of the camera
+    ``eyes`` (V, 3) that saw the cloud (metres, world frame). ``at``: indices of the points to
+    compute (default all); returns (len(at), 3)."""
     from scipy.spatial import cKDTree
 
     xyz = np.asarray(xyz, dtype=np.float64)
+    query = xyz if at is None else xyz[np.asarray(at)]
     k = min(k, len(xyz))
-    _, idx = cKDTree(xyz).query(xyz, k=k)
+    _, idx = cKDTree(xyz).query(query, k=k)
     nb = xyz[idx] - xyz[idx].mean(axis=1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", nb, nb)
     _, vecs = np.linalg.eigh(cov)
     normals = vecs[:, :, 0]
     eyes = np.asarray(eyes, dtype=np.float64).reshape(-1, 3)
-    nearest = eyes[np.argmin(((xyz[:, None, :] - eyes[None]) ** 2).sum(-1), axis=1)]
-    flip = np.einsum("ni,ni->n", normals, nearest - xyz) < 0
+    nearest = eyes[cKDTree(eyes).query(query)[1]]
+    flip = np.einsum("ni,ni->n", normals, nearest - query) < 0
     normals[flip] *= -1
     return normals

@@ -155,6 +155,8 @@ def _try_wall(model, room, layout, rng, host: Placed | None = None) -> Placed | 
 
 
 def _try_free(model, room, layout, rng) -> Placed | None:
+    if min(room.x1 - room.x0, room.y1 - room.y0) < 2.0:
+        return None
     margin = np.array([0.5, 0.5, 0.0])  # room to walk around a free-standing table
     for _ in range(40):
         yaw = float(rng.choice([0.0, np.pi / 2]))
@@ -176,7 +178,7 @@ def _room_grid(rng, n_rooms: int) -> list[Room]:
         depth = float(rng.uniform(3.0, 4.5))
         cuts = np.sort(rng.uniform(0.0, 1.0, k - 1)) if k > 1 else np.array([])
         edges = np.concatenate([[0.0], cuts, [1.0]])
-        edges = 0.5 * edges + 0.5 * np.linspace(0, 1, k + 1)  # keep every room at least ~half its share
+        edges = 0.3 * edges + 0.7 * np.linspace(0, 1, k + 1)  # every room keeps ≥ 70% of its share
         xs = edges * width
         for i in range(k):
             rooms.append(Room(kinds.pop(0), xs[i] + WALL_T_M / 2, y + WALL_T_M / 2,

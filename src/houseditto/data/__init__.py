@@ -1,0 +1,1 @@
+"""Exploration-driven data collection and the on-disk datasets."""

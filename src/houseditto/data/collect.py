@@ -1,0 +1,129 @@
+"""``houseditto collect``: run :func:`explore_scene` over a range of scene seeds, resumably.
+
+Workers write their own shard (atomic), so a killed run loses at most the scenes in flight; a rerun
+skips finished scenes. Executors: ``local`` (a process pool, default both cores) or ``ray`` (the
+same tasks on a Ray cluster; ``pip install 'houseditto[ray]'``). A scene that fails is recorded
+under ``failures/`` and skipped, never fatal.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import traceback
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from houseditto.data.exploration import CollectConfig, explore_scene
+from houseditto.data.storage import build_manifest, done_seeds, shard_stem, write_manifest, write_shard
+from houseditto.errors import HousedittoError
+from houseditto.io_utils import atomic_write_json
+
+
+@dataclass(frozen=True)
+class SceneOutcome:
+    seed: int
+    ok: bool
+    message: str = ""
+
+
+def collect_one(root: str, seed: int, cfg: CollectConfig) -> SceneOutcome:
+    """Worker entry point: explore one scene and write its shard, or record why it failed."""
+    root_p = Path(root)
+    try:
+        result = explore_scene(seed, cfg)
+        summary = write_shard(root_p, seed, result)
+        return SceneOutcome(seed, True, f"{summary['positives']} positives, {summary['samples']} samples")
+    except Exception as exc:
+        atomic_write_json(root_p / "failures" / f"{shard_stem(seed)}.json",
+                          {"seed": seed, "error": f"{exc.__class__.__name__}: {exc}",
+                           "traceback": traceback.format_exc()})
+        return SceneOutcome(seed, False, f"{exc.__class__.__name__}: {exc}")
+
+
+def code_version() -> str:
+    from houseditto import __version__
+
+    try:
+        sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        sha = ""
+    return f"{__version__}+{sha}" if sha else __version__
+
+
+def _local(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Iterator[SceneOutcome]:
+    if workers <= 1:
+        for s in seeds:
+            yield collect_one(root, s, cfg)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    pending = list(seeds)
+    while pending:
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(collect_one, root, s, cfg): s for s in pending}
+            try:
+                for fut in as_completed(futures):
+                    pending.remove(futures[fut])
+                    yield fut.result()
+            except BrokenProcessPool:  # a worker died (segfault, OOM): record the scenes in flight
+                for fut, s in futures.items():
+                    if not fut.done() or fut.exception() is not None:
+                        if s in pending:
+                            pending.remove(s)
+                            yield SceneOutcome(s, False, "worker process died")
+
+
+def _ray(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Iterator[SceneOutcome]:
+    try:
+        import ray
+    except ImportError:
+        raise HousedittoError("the Ray executor needs the 'ray' extra: pip install 'houseditto[ray]'") from None
+    if not ray.is_initialized():
+        ray.init(ignore_reinit_error=True, log_to_driver=False)
+    task = ray.remote(collect_one)
+    refs = [task.remote(root, s, cfg) for s in seeds]
+    while refs:
+        ready, refs = ray.wait(refs, num_returns=1)
+        yield ray.get(ready[0])
+
+
+EXECUTORS: dict[str, Callable[..., Iterator[SceneOutcome]]] = {"local": _local, "ray": _ray}
+
+
+def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig = CollectConfig(),
+            executor: str = "local", workers: int = 2, progress: bool = True) -> dict:
+    """Collect ``seeds`` (already split-offset scene seeds) into ``out``; returns the manifest."""
+    from tqdm import tqdm
+
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    config = {"split": split, "collect": cfg.to_dict()}
+    cfg_path = root / "config.json"
+    if cfg_path.exists():
+        previous = json.loads(cfg_path.read_text())
+        if previous != json.loads(json.dumps(config)):
+            raise HousedittoError(f"{cfg_path}: this dataset was collected with another split or config; "
+                                  "use a new --out folder")
+    else:
+        atomic_write_json(cfg_path, config)
+    if executor not in EXECUTORS:
+        raise HousedittoError(f"unknown executor {executor!r}; choose from {', '.join(EXECUTORS)}")
+    todo = [s for s in seeds if s not in done_seeds(root)]
+    bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), desc=f"collect {split}", unit="scene",
+               disable=not progress)
+    failed = 0
+    for outcome in EXECUTORS[executor](str(root), todo, cfg, workers):
+        failed += not outcome.ok
+        bar.set_postfix(failed=failed)
+        if not outcome.ok:
+            tqdm.write(f"scene {outcome.seed} skipped: {outcome.message}")
+        bar.update(1)
+    bar.close()
+    manifest = build_manifest(root, cfg.to_dict(), split, seeds, code_version())
+    write_manifest(root, manifest)
+    return manifest

@@ -1,0 +1,118 @@
+"""Exploration-driven collection on tiny real runs: both datasets, real positives, exact resume."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from houseditto.assets.apartment import generate_apartment, split_seed, write_apartment
+from houseditto.assets.scene_spec import load_scene
+from houseditto.data.collect import collect
+from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks, ArticulationSamples
+from houseditto.data.exploration import CollectConfig, relabel
+from houseditto.data.stats import dataset_stats, format_stats
+from houseditto.data.storage import load_shard
+from houseditto.sim.gripper import FloatingBallGripper, PullConfig, pull_directions
+from houseditto.sim.sensing import ObserveConfig, ScanConfig
+from houseditto.sim.world import PyBulletWorld
+
+TINY = replace(CollectConfig(), tries=30, max_parts=2, scan=ScanConfig(width=240, height=180, voxel_m=0.03),
+               observe=ObserveConfig(width=240, height=180))
+
+
+def _copy_scenes(src, dst, seeds) -> None:
+    """Pretend a run on ``dst`` finished ``seeds``: the files a worker leaves behind."""
+    (dst / "shards").mkdir(parents=True, exist_ok=True)
+    shutil.copy(src / "config.json", dst / "config.json")
+    for s in seeds:
+        for ext in ("npz", "json"):
+            shutil.copy(src / "shards" / f"scene_{s:07d}.{ext}", dst / "shards")
+
+
+def _one_room_seeds(n: int) -> list[int]:
+    seeds = [split_seed("train", i) for i in range(200)]
+    return [s for s in seeds if len(generate_apartment(s)[0]) == 1][:n]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("train")
+    seeds = _one_room_seeds(2)
+    manifest = collect(root, "train", seeds, TINY, workers=1, progress=False)
+    return root, seeds, manifest
+
+
+def test_collection_produces_both_datasets(dataset):
+    root, seeds, manifest = dataset
+    c = manifest["counts"]
+    assert c["scenes"] == 2 and manifest["scene_seeds"]["failed"] == []
+    assert c["tries"] == 60 and 0 < c["positive_tries"] < c["tries"]
+    assert c["articulation_samples"] >= 2
+    blocks = AffordanceBlocks(root, n_points=1024, blocks_per_scene=2, augment=NO_AUGMENT)
+    item = blocks[0]
+    assert item["points"].shape == (1024, 6) and set(item["labels"].unique().tolist()) <= {-1, 0, 1}
+    assert (item["labels"] >= 0).any()
+    samples = ArticulationSamples(root, n_points=512, augment=NO_AUGMENT)
+    s = samples[0]
+    assert s["before"].shape == (512, 6) and 0 < s["before_mobile"].mean() < 1
+    assert abs(float(s["axis"].norm()) - 1) < 1e-5
+    text = format_stats(dataset_stats(root))
+    assert "affordance tries: 60" in text and "revolute |state change|" in text
+
+
+def test_stored_positives_really_moved(dataset, tmp_path):
+    root, seeds, _ = dataset
+    z = load_shard(root, seeds[0])
+    labels = z["aff_try_label"]
+    assert labels.sum() > 0
+    with PyBulletWorld(load_scene(write_apartment(seeds[0], tmp_path))) as world:
+        gripper = FloatingBallGripper(world, PullConfig(distance_m=TINY.pull_m))
+        start = world.save_state()
+        for t in np.flatnonzero(labels)[:3]:
+            k = int(np.flatnonzero(z["aff_try_part"][t] >= 0)[0])
+            point = z["aff_xyz"][z["aff_try_index"][t]].astype(np.float64)
+            # the stored scan xyz is quantised to 1 mm; the pull must reproduce the motion anyway
+            normal = z["aff_try_normal"][t].astype(np.float64)
+            world.restore_state(start)
+            res = gripper.pull(point, normal, pull_directions(normal)[TINY.directions[k]])
+            joint = world.joints[int(z["aff_try_part"][t, k])]
+            moved = abs(res.truth.joint_deltas[joint.name])
+            assert moved == pytest.approx(abs(float(z["aff_try_delta"][t, k])), rel=0.05, abs=0.01)
+    # labels can be re-thresholded from the raw deltas without re-simulation
+    prismatic = [j["joint_type"] == "prismatic" for j in json.loads(
+        (root / "shards" / f"scene_{seeds[0]:07d}.json").read_text())["parts"]]
+    np.testing.assert_array_equal(relabel(z["aff_try_part"], z["aff_try_delta"], prismatic, 15.0, 0.05), labels)
+    assert relabel(z["aff_try_part"], z["aff_try_delta"], prismatic, 89.0, 0.9).sum() < labels.sum()
+
+
+def test_resume_after_interruption_gives_the_same_manifest(dataset, tmp_path):
+    root, seeds, full = dataset
+    _copy_scenes(root, tmp_path, seeds[:1])  # a run killed after its first scene
+    (tmp_path / "shards" / ".scene_x.npz.tmp").write_bytes(b"half-written")  # a write cut short
+    resumed = collect(tmp_path, "train", seeds, TINY, workers=1, progress=False)
+    assert resumed == full
+    with pytest.raises(Exception, match="another split or config"):
+        collect(tmp_path, "train", seeds, replace(TINY, tries=31), workers=1, progress=False)
+
+
+def test_a_broken_scene_is_logged_and_skipped(dataset, tmp_path, monkeypatch):
+    """A scene whose asset cannot load is recorded under failures/ and the run goes on."""
+    import houseditto.assets.apartment as apartment
+
+    root, seeds, _ = dataset
+    _copy_scenes(root, tmp_path, seeds[1:])
+    real = apartment.write_apartment
+
+    def broken(seed, out_dir, n_rooms=None):
+        path = real(seed, out_dir, n_rooms)
+        sorted((path.parent / "assets").glob("*.urdf"))[-1].write_text("<robot")  # a truncated URDF
+        return path
+
+    monkeypatch.setattr(apartment, "write_apartment", broken)
+    m = collect(tmp_path, "train", seeds, TINY, workers=1, progress=False)
+    assert m["scene_seeds"]["failed"] == [seeds[0]] and m["counts"]["scenes"] == 1
+    assert "could not load URDF" in (tmp_path / "failures" / f"scene_{seeds[0]:07d}.json").read_text()
