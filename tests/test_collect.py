@@ -47,7 +47,7 @@ def dataset(tmp_path_factory):
 
 
 def test_collection_produces_both_datasets(dataset):
-    root, seeds, manifest = dataset
+    root, _seeds, manifest = dataset
     c = manifest["counts"]
     assert c["scenes"] == 2 and manifest["scene_seeds"]["failed"] == []
     assert c["tries"] == 60 and 0 < c["positive_tries"] < c["tries"]

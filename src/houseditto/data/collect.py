@@ -95,11 +95,12 @@ def _ray(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Itera
 EXECUTORS: dict[str, Callable[..., Iterator[SceneOutcome]]] = {"local": _local, "ray": _ray}
 
 
-def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig = CollectConfig(),
+def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig | None = None,
             executor: str = "local", workers: int = 2, progress: bool = True) -> dict:
     """Collect ``seeds`` (already split-offset scene seeds) into ``out``; returns the manifest."""
     from tqdm import tqdm
 
+    cfg = CollectConfig() if cfg is None else cfg
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     config = {"split": split, "collect": cfg.to_dict()}

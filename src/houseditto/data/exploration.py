@@ -84,7 +84,8 @@ def explore_scene(seed: int, cfg: CollectConfig) -> dict:
             world.close()
     afford = {
         "xyz": scan.xyz, "rgb": scan.rgb, "object_index": scan.truth.object_index,
-        "part_index": scan.truth.part_index, "try_index": idx.astype(np.int32), "try_normal": normals.astype(np.float32),
+        "part_index": scan.truth.part_index, "try_index": idx.astype(np.int32),
+        "try_normal": normals.astype(np.float32),
         "try_grasped": outcome["grasped"], "try_part": outcome["part"], "try_delta": outcome["delta"],
         "try_label": labels.astype(np.int8),
     }
@@ -101,8 +102,8 @@ def _sample_try_points(scan, structure_ids, cfg: CollectConfig, rng) -> np.ndarr
     structure = np.isin(truth.object_index, structure_ids)
     movable = truth.part_index >= 0
     pools = [np.flatnonzero(movable), np.flatnonzero(~movable & ~structure), np.flatnonzero(structure)]
-    n_mov = int(round(cfg.tries * cfg.movable_fraction))
-    n_struct = int(round(cfg.tries * cfg.structure_fraction))
+    n_mov = round(cfg.tries * cfg.movable_fraction)
+    n_struct = round(cfg.tries * cfg.structure_fraction)
     counts = [n_mov, cfg.tries - n_mov - n_struct, n_struct]
     picked = [rng.choice(pool, min(n, len(pool)), replace=False) for pool, n in zip(pools, counts) if len(pool)]
     return np.sort(np.concatenate(picked)).astype(np.int64)
@@ -149,7 +150,7 @@ def _labels(outcome: dict, joints, cfg: CollectConfig) -> np.ndarray:
 def relabel(part, delta, is_prismatic, revolute_deg: float, prismatic_m: float) -> np.ndarray:
     """Affordance labels from raw outcomes (T, D) under other thresholds — no re-simulation needed."""
     part, delta = np.asarray(part), np.abs(np.asarray(delta))
-    kind = np.asarray(list(is_prismatic) + [False], bool)[part]  # part -1 indexes the padding entry
+    kind = np.asarray([*list(is_prismatic), False], bool)[part]  # part -1 indexes the padding entry
     thresh = np.where(kind, prismatic_m, np.deg2rad(revolute_deg))
     return np.any((part >= 0) & (delta > thresh), axis=1)
 

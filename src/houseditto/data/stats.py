@@ -38,7 +38,7 @@ def dataset_stats(root: str | Path) -> dict:
 def _histogram(values, edges, unit: str) -> list[str]:
     counts, _ = np.histogram(values, bins=edges)
     top = max(int(counts.max()) if len(counts) else 0, 1)
-    return [f"  {a:6.1f}–{b:<6.1f}{unit} {'#' * int(round(40 * n / top)):40s} {n}"
+    return [f"  {a:6.1f}–{b:<6.1f}{unit} {'#' * round(40 * n / top):40s} {n}"
             for a, b, n in zip(edges[:-1], edges[1:], counts)]
 
 

@@ -30,7 +30,7 @@ class PullConfig:
     max_force_n: float = 30.0
     max_steps: int = 1200
     clearance_m: float = 0.10
-    stall_window: int = 60
+    stall_window: int = 30
     stall_progress_m: float = 0.003
 
 

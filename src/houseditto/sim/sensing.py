@@ -41,8 +41,8 @@ class ObserveConfig:
     spread_deg: float = 40.0
     elevation_m: float = 0.3
     crop_m: float = 0.75
-    width: int = 480
-    height: int = 360
+    width: int = 320
+    height: int = 240
     vfov_deg: float = 75.0
     voxel_m: float = 0.01
 

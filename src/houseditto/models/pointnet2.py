@@ -1,0 +1,143 @@
+"""PointNet++ in pure PyTorch, vectorised over points (no CUDA extension, no torch-scatter).
+
+Shapes: ``xyz`` (B, N, 3) float32 metres; features (B, N, C). The only Python loop is over the
+``m`` iterations of farthest point sampling (each iteration is vectorised over B and N).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+def farthest_point_sample(xyz: torch.Tensor, m: int, start: torch.Tensor | None = None) -> torch.Tensor:
+    """(B, m) int64 indices of ``m`` farthest-point samples of ``xyz`` (B, N, 3).
+
+    ``start`` (B,) picks the first point (default index 0, deterministic).
+    """
+    b, n, _ = xyz.shape
+    m = min(m, n)
+    idx = torch.zeros(b, m, dtype=torch.long, device=xyz.device)
+    dist = torch.full((b, n), float("inf"), device=xyz.device)
+    far = torch.zeros(b, dtype=torch.long, device=xyz.device) if start is None else start
+    rows = torch.arange(b, device=xyz.device)
+    for i in range(m):
+        idx[:, i] = far
+        d = ((xyz - xyz[rows, far][:, None, :]) ** 2).sum(-1)
+        dist = torch.minimum(dist, d)
+        far = dist.argmax(-1)
+    return idx
+
+
+def gather(points: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """Index the point axis: ``points`` (B, N, C), ``idx`` (B, ...) → (B, ..., C)."""
+    b = points.shape[0]
+    flat = idx.reshape(b, -1)
+    out = torch.gather(points, 1, flat[..., None].expand(-1, -1, points.shape[-1]))
+    return out.reshape(*idx.shape, points.shape[-1])
+
+
+def ball_query(radius: float, k: int, xyz: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
+    """(B, M, k) indices of the ``k`` nearest points of ``xyz`` (B, N, 3) within ``radius`` of each
+    centre (B, M, 3); slots with no further neighbour repeat the nearest one (always in the ball when
+    the centre is one of the points)."""
+    d2 = torch.cdist(centres, xyz).pow(2)  # (B, M, N)
+    k = min(k, xyz.shape[1])
+    dist, idx = torch.topk(d2, k, dim=-1, largest=False)
+    outside = dist > radius * radius
+    return torch.where(outside, idx[..., :1].expand_as(idx), idx)
+
+
+def three_nn_interpolate(xyz_dst: torch.Tensor, xyz_src: torch.Tensor, feats_src: torch.Tensor) -> torch.Tensor:
+    """Features at ``xyz_dst`` (B, N, 3) by inverse-distance weighting of the 3 nearest of
+    ``xyz_src`` (B, M, 3) carrying ``feats_src`` (B, M, C) → (B, N, C)."""
+    k = min(3, xyz_src.shape[1])
+    d2 = torch.cdist(xyz_dst, xyz_src).pow(2)
+    dist, idx = torch.topk(d2, k, dim=-1, largest=False)
+    w = 1.0 / (dist + 1e-8)
+    w = w / w.sum(-1, keepdim=True)
+    return (gather(feats_src, idx) * w[..., None]).sum(-2)
+
+
+def mlp(channels: list[int], dim: int = 2) -> nn.Sequential:
+    """Shared MLP of 1×1 convolutions + BatchNorm + ReLU over a (B, C, ...) tensor."""
+    conv, bn = (nn.Conv2d, nn.BatchNorm2d) if dim == 2 else (nn.Conv1d, nn.BatchNorm1d)
+    layers: list[nn.Module] = []
+    for a, b in zip(channels[:-1], channels[1:]):
+        layers += [conv(a, b, 1, bias=False), bn(b), nn.ReLU(inplace=True)]
+    return nn.Sequential(*layers)
+
+
+class SetAbstractionMSG(nn.Module):
+    """Multi-scale set abstraction: ``m`` FPS centroids, a ball of (radius, k) per scale, a shared MLP
+    on [xyz − centre (in units of the radius), features], max-pooled; scales concatenated."""
+
+    def __init__(self, m: int, radii: list[float], ks: list[int], in_ch: int, widths: list[list[int]]):
+        super().__init__()
+        self.m, self.radii, self.ks = m, radii, ks
+        self.mlps = nn.ModuleList(mlp([in_ch + 3, *w]) for w in widths)
+        self.out_ch = sum(w[-1] for w in widths)
+
+    def forward(self, xyz: torch.Tensor, feats: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+        centres = gather(xyz, farthest_point_sample(xyz, self.m))
+        outs = []
+        for radius, k, net in zip(self.radii, self.ks, self.mlps):
+            idx = ball_query(radius, k, xyz, centres)
+            local = (gather(xyz, idx) - centres[:, :, None, :]) / radius  # (B, M, k, 3)
+            if feats is not None:
+                local = torch.cat([local, gather(feats, idx)], -1)
+            h = net(local.permute(0, 3, 1, 2))  # (B, C, M, k)
+            outs.append(h.max(-1).values)
+        return centres, torch.cat(outs, 1).transpose(1, 2)  # (B, M, 3), (B, M, C)
+
+
+class FeaturePropagation(nn.Module):
+    """Interpolate coarse features onto finer points, concatenate the skip features, shared MLP."""
+
+    def __init__(self, in_ch: int, widths: list[int]):
+        super().__init__()
+        self.net = mlp([in_ch, *widths], dim=1)
+        self.out_ch = widths[-1]
+
+    def forward(self, xyz_fine, xyz_coarse, feats_fine, feats_coarse) -> torch.Tensor:
+        h = three_nn_interpolate(xyz_fine, xyz_coarse, feats_coarse)
+        if feats_fine is not None:
+            h = torch.cat([h, feats_fine], -1)
+        return self.net(h.transpose(1, 2)).transpose(1, 2)
+
+
+class PointNet2Seg(nn.Module):
+    """PointNet++ MSG encoder–decoder giving per-point features.
+
+    ``levels``: per set-abstraction level (centroids, radii (m), neighbours per radius, MLP widths per
+    radius). Input: ``xyz`` (B, N, 3) and ``feats`` (B, N, C_in) (e.g. rgb); output (B, N, out_ch).
+    """
+
+    def __init__(self, in_ch: int, levels: list[tuple], fp_widths: list[list[int]]):
+        super().__init__()
+        self.sa = nn.ModuleList()
+        ch, skips = in_ch, [in_ch]
+        for m, radii, ks, widths in levels:
+            layer = SetAbstractionMSG(m, radii, ks, ch, widths)
+            self.sa.append(layer)
+            ch = layer.out_ch
+            skips.append(ch)
+        self.fp = nn.ModuleList()
+        for i, widths in enumerate(fp_widths):
+            skip = skips[len(levels) - 1 - i]
+            layer = FeaturePropagation(ch + skip, widths)
+            self.fp.append(layer)
+            ch = layer.out_ch
+        self.out_ch = ch
+
+    def forward(self, xyz: torch.Tensor, feats: torch.Tensor | None) -> torch.Tensor:
+        xyzs, featss = [xyz], [feats]
+        for layer in self.sa:
+            x, f = layer(xyzs[-1], featss[-1])
+            xyzs.append(x)
+            featss.append(f)
+        h = featss[-1]
+        for i, layer in enumerate(self.fp):
+            fine = len(self.sa) - 1 - i
+            h = layer(xyzs[fine], xyzs[fine + 1], featss[fine], h)
+        return h
