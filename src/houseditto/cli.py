@@ -89,9 +89,52 @@ def _cmd_data_stats(args) -> int:
     return 0
 
 
+def _cmd_train_affordance(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.train.affordance import AffordanceTrainConfig, train_affordance
+
+    cfg = replace(AffordanceTrainConfig(), data=tuple(args.data), val=tuple(args.val), out=args.out,
+                  label=args.label, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+                  n_points=args.points, blocks_per_scene=args.blocks_per_scene, seed=args.seed,
+                  threads=args.threads, max_minutes=args.max_minutes)
+    history = train_affordance(cfg, progress=not args.quiet)
+    if history:
+        last = history[-1]
+        _say(args, f"{args.out}: epoch {last['epoch']}, val AP {last['val_ap']:.3f}, F1 {last['val_f1']:.3f}, "
+                   f"hotspot precision (proxy) {last['hotspot_precision_proxy']:.3f}")
+    return 0
+
+
+def _cmd_hotspots(args) -> int:
+    import numpy as np
+
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.hotspots import NMSConfig, find_hotspots, save_hotspots
+    from houseditto.scan_io import load_scan
+    from houseditto.train.affordance import load_affordance_model
+    from houseditto.viz.scene_views import write_affordance_viewer
+
+    scan = load_scan(args.scan, args.up)
+    model = load_affordance_model(args.weights)
+    scores = predict_affordance(model, scan, progress=not args.quiet)
+    eyes = np.asarray(scan.meta.get("viewpoints") or [[*scan.xyz[:, :2].mean(axis=0), 1.2]])
+    cfg = NMSConfig(min_score=args.min_score, radius_m=args.radius)
+    hotspots = find_hotspots(scan.xyz, scores, eyes, cfg)
+    save_hotspots(args.out, hotspots, str(args.scan), cfg)
+    html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
+    write_affordance_viewer(scan, scores, hotspots, html, f"hotspots: {Path(args.scan).name}")
+    _say(args, f"wrote {args.out} ({len(hotspots)} hotspots, score ≥ {args.min_score}) and {html}")
+    return 0
+
+
 def _say(args, msg: str) -> None:
     if not getattr(args, "quiet", False):
         print(msg)
+
+
+def _default_weights(name: str) -> Path:
+    return Path(__file__).resolve().parents[2] / "weights" / name
 
 
 def _categories() -> list[str]:
@@ -136,6 +179,34 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--tries", type=int, default=250, help="interaction points tried per scene")
     s.add_argument("--max-parts", type=int, default=6, help="parts per scene given articulation samples")
     s.set_defaults(func=_cmd_collect)
+
+    s = sub.add_parser("train", help="train a network (CPU; rerun with the same --out to resume)")
+    train_sub = s.add_subparsers(dest="model", required=True, metavar="MODEL")
+    t = train_sub.add_parser("affordance", help="the affordance network (self-supervised or annotation labels)")
+    t.add_argument("--data", nargs="+", default=["data/train"], help="training dataset folder(s)")
+    t.add_argument("--val", nargs="+", default=["data/val"], help="validation dataset folder(s)")
+    t.add_argument("--out", default="runs/affordance", help="run folder: last.pt, best.pt, history.json")
+    t.add_argument("--label", choices=["tried", "annotation"], default="tried",
+                   help="tried: the robot's own pull outcomes; annotation: every openable-part point positive")
+    t.add_argument("--epochs", type=int, default=12)
+    t.add_argument("--batch-size", type=int, default=8)
+    t.add_argument("--lr", type=float, default=1e-3)
+    t.add_argument("--points", type=int, default=2048, help="points per training block")
+    t.add_argument("--blocks-per-scene", type=int, default=16)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
+    t.add_argument("--max-minutes", type=float, default=0.0, help="stop after the epoch that passes this")
+    t.set_defaults(func=_cmd_train_affordance)
+
+    s = sub.add_parser("hotspots", help="affordance map + point NMS: where to poke a scan")
+    s.add_argument("scan", help="a scene scan: .npz from `houseditto scan`, or a .ply (metres)")
+    s.add_argument("--out", required=True, help="hotspots.json (world frame, metres)")
+    s.add_argument("--weights", default=str(_default_weights("affordance.pt")), help="affordance weights")
+    s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis")
+    s.add_argument("--min-score", type=float, default=0.5)
+    s.add_argument("--radius", type=float, default=0.15, help="NMS suppression radius in metres")
+    s.add_argument("--html", default=None, help="viewer page (default: beside --out)")
+    s.set_defaults(func=_cmd_hotspots)
 
     s = sub.add_parser("data", help="dataset tools")
     data_sub = s.add_subparsers(dest="data_verb", required=True, metavar="TOOL")

@@ -47,3 +47,21 @@ def write_cloud_viewer(cloud: PointCloud, path: str | Path, title: str) -> Path:
         info["movable parts (truth)"] = str(len(cloud.truth.joints))
     write_viewer_html(path, layers, title, arrows, info)
     return Path(path)
+
+
+def heat_colours(scores: np.ndarray) -> np.ndarray:
+    """(N, 3) blue (0) → red (1) colour ramp."""
+    s = np.clip(np.asarray(scores, dtype=np.float64), 0.0, 1.0)[:, None]
+    return np.concatenate([s, 0.25 * (1 - np.abs(2 * s - 1)), 1.0 - s], axis=1)
+
+
+def write_affordance_viewer(cloud: PointCloud, scores: np.ndarray, hotspots, path: str | Path, title: str) -> Path:
+    """The scan in colour, its affordance map, and the hotspots as normal arrows."""
+    layers = [CloudLayer("rgb", cloud.xyz, cloud.rgb, visible=False),
+              CloudLayer("affordance", cloud.xyz, heat_colours(scores))]
+    arrows = [Arrow(h.point, h.normal, 0.2, (1.0, 1.0, 0.2), f"hotspot {i}: score {h.score:.2f}")
+              for i, h in enumerate(hotspots)]
+    info = {"points": f"{len(cloud):,}", "hotspots": str(len(hotspots)),
+            "mean affordance": f"{float(np.mean(scores)):.3f}"}
+    write_viewer_html(path, layers, title, arrows, info)
+    return Path(path)

@@ -1,0 +1,1 @@
+"""Pure-PyTorch networks: PointNet++ ops, affordance and articulation models."""

@@ -1,0 +1,63 @@
+"""Affordance network: xyz + rgb → per-point logit that pulling there moves a part.
+
+Input layout: ``points`` (B, N, 6) — xyz in metres relative to the block centre in x, y (z is the
+height above the floor), rgb in [0, 1]. The height is also fed as a feature, since set abstraction
+only sees local coordinates. Loss: BCE + Dice over labelled points only (label −1 = never tried).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+from torch import nn
+
+from houseditto.models.pointnet2 import PointNet2Seg, SharedMLP
+
+
+@dataclass(frozen=True)
+class AffordanceNetConfig:
+    """Architecture; ``levels``: (centroids, radii m, neighbours, MLP widths) per set abstraction."""
+
+    levels: tuple = (
+        (1024, (0.05, 0.1), (16, 32), ((16, 16, 32), (32, 32, 64))),
+        (256, (0.1, 0.2), (16, 32), ((64, 64, 96), (64, 96, 128))),
+        (64, (0.2, 0.4), (16, 32), ((128, 128, 192), (128, 128, 192))),
+        (16, (0.4, 0.8), (16, 16), ((192, 192, 256), (192, 192, 256))),
+    )
+    fp_widths: tuple = ((256, 256), (256, 128), (128, 128), (128, 128))
+    head_width: int = 64
+    dropout: float = 0.3
+    extras: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class AffordanceNet(nn.Module):
+    def __init__(self, cfg: AffordanceNetConfig = AffordanceNetConfig()):
+        super().__init__()
+        self.cfg = cfg
+        levels = [(m, list(r), list(k), [list(w) for w in ws]) for m, r, k, ws in cfg.levels]
+        self.backbone = PointNet2Seg(4, levels, [list(w) for w in cfg.fp_widths])
+        self.head = nn.Sequential(SharedMLP([self.backbone.out_ch, cfg.head_width]), nn.Dropout(cfg.dropout),
+                                  nn.Linear(cfg.head_width, 1))
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        """(B, N, 6) → (B, N) logits."""
+        xyz = points[..., :3].contiguous()
+        feats = torch.cat([points[..., 3:6], points[..., 2:3]], -1)
+        h = self.backbone(xyz, feats)
+        return self.head(h).squeeze(-1)
+
+
+def bce_dice_loss(logits: torch.Tensor, labels: torch.Tensor, dice_weight: float = 1.0) -> torch.Tensor:
+    """BCE + soft Dice over points with ``labels`` ≥ 0 (labels −1 are ignored), as in 3D AffordanceNet."""
+    mask = labels >= 0
+    if not mask.any():
+        return logits.sum() * 0.0
+    z, y = logits[mask], labels[mask].float()
+    bce = nn.functional.binary_cross_entropy_with_logits(z, y)
+    p = torch.sigmoid(z)
+    dice = 1.0 - (2.0 * (p * y).sum() + 1.0) / (p.sum() + y.sum() + 1.0)
+    return bce + dice_weight * dice

@@ -1,0 +1,1 @@
+"""The interactive system: affordance maps, hotspots, interaction, refinement, aggregation."""

@@ -1,0 +1,77 @@
+"""Point non-maximum suppression: affordance map → interaction hotspots with surface normals.
+
+Take the best-scoring point, keep it, suppress every point within ``radius_m``, repeat while scores
+stay ≥ ``min_score`` (reference: 0.5). Normals come from the cloud (PCA of neighbours, flipped
+towards the cameras that saw it) and give the pull directions.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.io_utils import atomic_write_json
+
+HOTSPOTS_FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class NMSConfig:
+    min_score: float = 0.5
+    radius_m: float = 0.15
+    max_hotspots: int = 200
+
+
+@dataclass(frozen=True)
+class Hotspot:
+    """``point`` (3,) m and ``normal`` (3,) unit, world frame; ``score`` in [0, 1]; ``index`` into the cloud."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    score: float
+    index: int
+
+
+def point_nms(xyz: np.ndarray, scores: np.ndarray, cfg: NMSConfig = NMSConfig()) -> np.ndarray:
+    """Indices of the kept points, best first."""
+    from scipy.spatial import cKDTree
+
+    order = np.argsort(-scores, kind="stable")
+    order = order[scores[order] >= cfg.min_score]
+    tree = cKDTree(xyz)
+    alive = np.ones(len(xyz), bool)
+    kept = []
+    for i in order:
+        if not alive[i]:
+            continue
+        kept.append(int(i))
+        if len(kept) >= cfg.max_hotspots:
+            break
+        alive[tree.query_ball_point(xyz[i], cfg.radius_m)] = False
+    return np.array(kept, dtype=np.int64)
+
+
+def find_hotspots(xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, cfg: NMSConfig = NMSConfig()) -> list[Hotspot]:
+    from houseditto.geometry import estimate_normals
+
+    keep = point_nms(xyz, scores, cfg)
+    if len(keep) == 0:
+        return []
+    normals = estimate_normals(xyz, eyes, at=keep)
+    return [Hotspot(xyz[i].astype(np.float64), n, float(scores[i]), int(i)) for i, n in zip(keep, normals)]
+
+
+def save_hotspots(path: str | Path, hotspots: list[Hotspot], source: str, cfg: NMSConfig) -> None:
+    atomic_write_json(path, {
+        "format_version": HOTSPOTS_FORMAT_VERSION, "units": "m", "frame": "world, z up", "source": source,
+        "nms": {"min_score": cfg.min_score, "radius_m": cfg.radius_m},
+        "hotspots": [{"point": [round(float(v), 5) for v in h.point], "normal": [round(float(v), 5) for v in h.normal],
+                      "score": round(h.score, 5), "index": h.index} for h in hotspots]})
+
+
+def load_hotspots(path: str | Path) -> list[Hotspot]:
+    doc = json.loads(Path(path).read_text())
+    return [Hotspot(np.asarray(h["point"]), np.asarray(h["normal"]), h["score"], h["index"]) for h in doc["hotspots"]]

@@ -1,0 +1,1 @@
+"""Training loops (CPU first) and checkpoints."""

@@ -1,0 +1,200 @@
+"""``houseditto train affordance``: train the affordance net on collected blocks, CPU first.
+
+Per epoch: one pass over ``blocks_per_scene`` random blocks of every training scene (augmented),
+then validation on fixed val blocks — AP and F1 at 0.5 over the *tried* val points (what matters is
+whether pulling moves a part, for both label styles), and a hotspot-precision proxy: whole-scene
+prediction on val scans, point NMS, and the fraction of hotspots whose nearest tried point (within
+5 cm) moved a part. Checkpoints every epoch (``last.pt``) and on best val AP (``best.pt``); rerunning
+with the same ``--out`` resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.io_utils import atomic_write_json
+from houseditto.models.affordance import AffordanceNetConfig
+
+
+@dataclass(frozen=True)
+class AffordanceTrainConfig:
+    data: tuple[str, ...] = ("data/train",)
+    val: tuple[str, ...] = ("data/val",)
+    out: str = "runs/affordance"
+    label: str = "tried"
+    epochs: int = 12
+    batch_size: int = 8
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    n_points: int = 2048
+    block_m: float = 1.5
+    blocks_per_scene: int = 16
+    val_blocks_per_scene: int = 6
+    val_scenes_for_hotspots: int = 3
+    seed: int = 0
+    threads: int = 0
+    max_minutes: float = 0.0
+    net: AffordanceNetConfig = field(default_factory=AffordanceNetConfig)
+
+
+def average_precision(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Area under the precision–recall curve (step-wise), labels in {0, 1}."""
+    order = np.argsort(-scores, kind="stable")
+    y = labels[order].astype(np.float64)
+    if y.sum() == 0:
+        return float("nan")
+    tp = np.cumsum(y)
+    precision = tp / np.arange(1, len(y) + 1)
+    return float((precision * y).sum() / y.sum())
+
+
+def f1_at(scores: np.ndarray, labels: np.ndarray, threshold: float = 0.5) -> float:
+    pred = scores >= threshold
+    tp = float((pred & (labels == 1)).sum())
+    denom = pred.sum() + (labels == 1).sum()
+    return 2 * tp / denom if denom else float("nan")
+
+
+def _set_seed(seed: int) -> None:
+    import random
+
+    import torch
+
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def evaluate_blocks(model, loader) -> dict:
+    import torch
+
+    model.eval()
+    scores, labels = [], []
+    with torch.no_grad():
+        for batch in loader:
+            prob = torch.sigmoid(model(batch["points"]))
+            mask = batch["labels"] >= 0
+            scores.append(prob[mask].numpy())
+            labels.append(batch["labels"][mask].numpy())
+    s, y = np.concatenate(scores), np.concatenate(labels)
+    return {"val_ap": average_precision(s, y), "val_f1": f1_at(s, y), "val_points": len(y),
+            "val_positive_fraction": float(y.mean()) if len(y) else float("nan")}
+
+
+def hotspot_precision_proxy(model, val_roots, n_scenes: int) -> dict:
+    """Hotspots on val scans judged by the nearest tried point within 5 cm (no simulation)."""
+    from scipy.spatial import cKDTree
+
+    from houseditto.data.datasets import dataset_seeds
+    from houseditto.data.storage import load_shard
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.hotspots import point_nms
+    from houseditto.types import PointCloud
+
+    hits = judged = total = 0
+    for root in val_roots:
+        for seed in dataset_seeds(root)[:n_scenes]:
+            z = load_shard(Path(root), seed)
+            prob = predict_affordance(model, PointCloud(z["aff_xyz"], z["aff_rgb"]))
+            keep = point_nms(z["aff_xyz"], prob)
+            total += len(keep)
+            tried = z["aff_xyz"][z["aff_try_index"]]
+            if len(keep) == 0:
+                continue
+            d, j = cKDTree(tried).query(z["aff_xyz"][keep])
+            near = d < 0.05
+            judged += int(near.sum())
+            hits += int(z["aff_try_label"][j[near]].sum())
+    return {"hotspots": total, "hotspots_judged": judged,
+            "hotspot_precision_proxy": hits / judged if judged else float("nan")}
+
+
+def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[dict]:
+    """Train (or resume) and return the per-epoch history."""
+    import torch
+    from torch.utils.data import DataLoader
+    from tqdm import tqdm
+
+    from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks
+    from houseditto.models.affordance import AffordanceNet, bce_dice_loss
+    from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _set_seed(cfg.seed)
+    train_ds = AffordanceBlocks(list(cfg.data), cfg.n_points, cfg.block_m, cfg.blocks_per_scene, seed=cfg.seed,
+                                label=cfg.label)
+    val_ds = AffordanceBlocks(list(cfg.val), cfg.n_points, cfg.block_m, cfg.val_blocks_per_scene, NO_AUGMENT,
+                              seed=cfg.seed + 1)
+    val_loader = DataLoader(val_ds, batch_size=cfg.batch_size, shuffle=False)
+    model = AffordanceNet(cfg.net)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
+    history, start_epoch, best = [], 0, -1.0
+    config = json.loads(json.dumps(asdict(cfg)))
+    if (out / "last.pt").exists():
+        ck = load_checkpoint(out / "last.pt")
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        sched.load_state_dict(ck["scheduler"])
+        history, start_epoch = ck["history"], ck["epoch"]
+        best = max((h["val_ap"] for h in history), default=-1.0)
+    t0 = time.time()
+    for epoch in range(start_epoch, cfg.epochs):
+        model.train()
+        train_ds.set_epoch(epoch)
+        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
+        loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True)
+        losses = []
+        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", unit="batch", disable=not progress)
+        for batch in bar:
+            loss = bce_dice_loss(model(batch["points"]), batch["labels"])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(loss.item())
+            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
+        sched.step()
+        metrics = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "lr": sched.get_last_lr()[0],
+                   "minutes": (time.time() - t0) / 60.0, **evaluate_blocks(model, val_loader),
+                   **hotspot_precision_proxy(model, cfg.val, cfg.val_scenes_for_hotspots)}
+        history.append(json.loads(json.dumps(metrics)))  # plain floats: loadable with weights_only
+        state = {"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
+                 "epoch": epoch + 1, "config": config, "history": history, "kind": "affordance"}
+        save_checkpoint(out / "last.pt", state)
+        if metrics["val_ap"] > best:
+            best = metrics["val_ap"]
+            save_checkpoint(out / "best.pt", {"model": model.state_dict(), "config": config, "history": history,
+                                              "epoch": epoch + 1, "kind": "affordance"})
+        atomic_write_json(out / "history.json", history)
+        if progress:
+            tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
+        if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:
+            break
+    return history
+
+
+def load_affordance_model(path):
+    """An :class:`AffordanceNet` in eval mode from a checkpoint or shipped weights (checksummed)."""
+    from houseditto.models.affordance import AffordanceNet
+    from houseditto.train.checkpoint import load_checked, load_checkpoint
+
+    path = Path(path)
+    ck = load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
+    net_cfg = ck["config"]["net"]
+    model = AffordanceNet(AffordanceNetConfig(
+        levels=_tuplify(net_cfg["levels"]), fp_widths=_tuplify(net_cfg["fp_widths"]),
+        head_width=net_cfg["head_width"], dropout=net_cfg["dropout"]))
+    model.load_state_dict(ck["model"])
+    return model.eval()
+
+
+def _tuplify(x):
+    return tuple(_tuplify(v) for v in x) if isinstance(x, list) else x
