@@ -107,7 +107,8 @@ def test_hotspots_verb_on_a_real_scan(tmp_path, object_scene_factory):
         json.dumps(TINY_NET.to_dict()))}})
     write_sha256sums(tmp_path / "w")
     out = tmp_path / "hotspots.json"
-    assert main(["--quiet", "hotspots", str(scan), "--out", str(out), "--weights", str(tmp_path / "w" / "affordance.pt"),
+    weights = str(tmp_path / "w" / "affordance.pt")
+    assert main(["--quiet", "hotspots", str(scan), "--out", str(out), "--weights", weights,
                  "--min-score", "0.0", "--radius", "0.3"]) == 0
     doc = json.loads(out.read_text())
     assert doc["format_version"] == 1 and len(doc["hotspots"]) > 3

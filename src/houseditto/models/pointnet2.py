@@ -6,6 +6,8 @@ Shapes: ``xyz`` (B, N, 3) float32 metres; features (B, N, C). The only Python lo
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import torch
 from torch import nn
 
@@ -69,7 +71,7 @@ class SharedMLP(nn.Module):
 
     def __init__(self, channels: list[int]):
         super().__init__()
-        self.linears = nn.ModuleList(nn.Linear(a, b, bias=False) for a, b in zip(channels[:-1], channels[1:]))
+        self.linears = nn.ModuleList(nn.Linear(a, b, bias=False) for a, b in pairwise(channels))
         self.norms = nn.ModuleList(nn.BatchNorm1d(b) for b in channels[1:])
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

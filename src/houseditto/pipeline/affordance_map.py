@@ -40,7 +40,8 @@ def block_centres(xy: np.ndarray, cfg: BlockConfig) -> np.ndarray:
     return np.stack(np.meshgrid(gx, gy, indexing="ij"), -1).reshape(-1, 2)
 
 
-def predict_affordance(model, cloud: PointCloud, cfg: BlockConfig = BlockConfig(), progress: bool = False) -> np.ndarray:
+def predict_affordance(model, cloud: PointCloud, cfg: BlockConfig = BlockConfig(),
+                       progress: bool = False) -> np.ndarray:
     """(N,) float32 affordance probability of every point of ``cloud`` (world frame)."""
     import torch
     from scipy.spatial import cKDTree

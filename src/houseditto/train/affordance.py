@@ -66,8 +66,7 @@ def _set_seed(seed: int) -> None:
     import torch
 
     random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
+    torch.manual_seed(seed)  # numpy randomness is drawn from explicit Generators
 
 
 def evaluate_blocks(model, loader) -> dict:
