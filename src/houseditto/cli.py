@@ -106,6 +106,23 @@ def _cmd_train_affordance(args) -> int:
     return 0
 
 
+def _cmd_train_articulation(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.models.articulation import ArticulationNetConfig
+    from houseditto.train.articulation import ArticulationTrainConfig, train_articulation
+
+    out = args.out or f"runs/articulation_{args.variant}"
+    cfg = replace(ArticulationTrainConfig(), data=tuple(args.data), val=tuple(args.val), out=out, epochs=args.epochs,
+                  batch_size=args.batch_size, lr=args.lr, n_points=args.points, seed=args.seed, threads=args.threads,
+                  max_minutes=args.max_minutes, net=ArticulationNetConfig(variant=args.variant))
+    history = train_articulation(cfg, progress=not args.quiet)
+    if history:
+        last = history[-1]
+        _say(args, f"{out}: epoch {last['epoch']}, val IoU {last.get('net_iou', float('nan')):.3f}")
+    return 0
+
+
 def _cmd_hotspots(args) -> int:
     import numpy as np
 
@@ -197,6 +214,20 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
     t.add_argument("--max-minutes", type=float, default=0.0, help="stop after the epoch that passes this")
     t.set_defaults(func=_cmd_train_affordance)
+
+    t = train_sub.add_parser("articulation", help="the Ditto-style articulation network (or an ablation)")
+    t.add_argument("--variant", choices=["full", "no-heatmap", "screwnet"], default="full")
+    t.add_argument("--data", nargs="+", default=["data/train"])
+    t.add_argument("--val", nargs="+", default=["data/val"])
+    t.add_argument("--out", default=None, help="run folder (default runs/articulation_VARIANT)")
+    t.add_argument("--epochs", type=int, default=15)
+    t.add_argument("--batch-size", type=int, default=8)
+    t.add_argument("--lr", type=float, default=1e-3)
+    t.add_argument("--points", type=int, default=1024, help="points per observation cloud")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--threads", type=int, default=0)
+    t.add_argument("--max-minutes", type=float, default=0.0)
+    t.set_defaults(func=_cmd_train_articulation)
 
     s = sub.add_parser("hotspots", help="affordance map + point NMS: where to poke a scan")
     s.add_argument("scan", help="a scene scan: .npz from `houseditto scan`, or a .ply (metres)")

@@ -82,22 +82,23 @@ def best_icp(src: np.ndarray, dst: np.ndarray, **kw) -> IcpResult:
 
 def fit_part_motion(src: np.ndarray, dst: np.ndarray, contact_before, contact_after,
                     anchor_weight: float = 0.1, inlier_m: float = 0.015,
-                    angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0), start_points: int = 600) -> IcpResult:
+                    angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0), start_points: int = 600,
+                    extra_starts=()) -> IcpResult:
     """Rigid motion of a moving part from its points before (``src``) and after (``dst``) a pull.
 
     Multi-start ICP anchored at the gripper contact (``contact_before`` ↦ ``contact_after``, both
-    observed by the robot): starts rotate about each principal axis of ``src`` through the contact by
-    the given angles (both signs) and then translate the contact onto its after position. The start
-    with the most inliers (then the lowest residual) on ``start_points`` evenly spaced source points
-    wins and is refined on all of them; partial overlap (a drawer's tray appearing
-    after opening) does not bias it the way a centroid start does.
+    observed by the robot): starts rotate about each principal axis of ``src`` by the given angles
+    (both signs), or by ``extra_starts`` (rotations (3, 3), e.g. the network's estimate), and translate
+    the contact onto its after position. The start with the most inliers (then the lowest residual) on
+    ``start_points`` evenly spaced source points wins and is refined on all of them; partial overlap
+    (a drawer's tray appearing after opening) does not bias it the way a centroid start does.
     """
     from scipy.spatial.transform import Rotation
 
     src = np.asarray(src, dtype=np.float64)
     c0, c1 = np.asarray(contact_before, dtype=np.float64), np.asarray(contact_after, dtype=np.float64)
     _, _, vt = np.linalg.svd(src - src.mean(axis=0), full_matrices=False)
-    starts = [np.eye(3)]
+    starts = [np.eye(3), *[np.asarray(r, dtype=np.float64) for r in extra_starts]]
     for axis in vt:
         for a in angles_deg[1:]:
             for sign in (-1.0, 1.0):

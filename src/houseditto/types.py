@@ -222,3 +222,25 @@ class PullTruth:
 class PullResult:
     observed: PullObservation
     truth: PullTruth
+
+
+@dataclass(frozen=True)
+class JointEstimate:
+    """One interaction's articulation estimate, world frame.
+
+    ``axis`` (3,) unit, pointing so that ``state`` (rad or m) is the observed change, ≥ 0;
+    ``pivot`` (3,) m on the axis (revolute); ``mobile_before`` / ``mobile_after`` (N,) bool masks over
+    the observation clouds; ``source``: which stage produced the joint ('network', 'geometry');
+    ``fit_rmse_m`` / ``fit_inlier_ratio``: the geometric fit's quality (NaN when not run).
+    """
+
+    joint_type: str
+    axis: np.ndarray
+    pivot: np.ndarray
+    state: float
+    mobile_before: np.ndarray
+    mobile_after: np.ndarray
+    source: str
+    type_confidence: float
+    fit_rmse_m: float = float("nan")
+    fit_inlier_ratio: float = float("nan")

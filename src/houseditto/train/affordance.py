@@ -183,17 +183,13 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
 def load_affordance_model(path):
     """An :class:`AffordanceNet` in eval mode from a checkpoint or shipped weights (checksummed)."""
     from houseditto.models.affordance import AffordanceNet
-    from houseditto.train.checkpoint import load_checked, load_checkpoint
+    from houseditto.train.checkpoint import load_checked, load_checkpoint, tuplify
 
     path = Path(path)
     ck = load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
     net_cfg = ck["config"]["net"]
     model = AffordanceNet(AffordanceNetConfig(
-        levels=_tuplify(net_cfg["levels"]), fp_widths=_tuplify(net_cfg["fp_widths"]),
+        levels=tuplify(net_cfg["levels"]), fp_widths=tuplify(net_cfg["fp_widths"]),
         head_width=net_cfg["head_width"], dropout=net_cfg["dropout"]))
     model.load_state_dict(ck["model"])
     return model.eval()
-
-
-def _tuplify(x):
-    return tuple(_tuplify(v) for v in x) if isinstance(x, list) else x

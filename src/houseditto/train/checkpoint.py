@@ -78,3 +78,8 @@ def write_sha256sums(folder: str | Path) -> None:
     folder = Path(folder)
     lines = [f"{sha256_of(p)}  {p.name}" for p in sorted(folder.glob("*.pt"))]
     atomic_write_bytes(folder / "SHA256SUMS", ("\n".join(lines) + "\n").encode())
+
+
+def tuplify(x):
+    """JSON lists back into the nested tuples of a frozen config."""
+    return tuple(tuplify(v) for v in x) if isinstance(x, list) else x

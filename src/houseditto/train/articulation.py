@@ -1,0 +1,151 @@
+"""``houseditto train articulation --variant {full,no-heatmap,screwnet}``: CPU-first training.
+
+Per epoch: a pass over the articulation samples (augmented), then validation on held-out samples:
+the network alone and network + geometric stage (:mod:`houseditto.eval.metrics`: IoU, axis errors,
+revolute position error at the part, state errors, type accuracy). Checkpoints ``last.pt`` every
+epoch and ``best.pt`` on the best validation IoU; rerunning with the same ``--out`` resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.io_utils import atomic_write_json
+from houseditto.models.articulation import ArticulationNetConfig
+
+
+@dataclass(frozen=True)
+class ArticulationTrainConfig:
+    data: tuple[str, ...] = ("data/train",)
+    val: tuple[str, ...] = ("data/val",)
+    out: str = "runs/articulation_full"
+    epochs: int = 15
+    batch_size: int = 8
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    n_points: int = 1024
+    val_samples: int = 120
+    seed: int = 0
+    threads: int = 0
+    max_minutes: float = 0.0
+    net: ArticulationNetConfig = field(default_factory=ArticulationNetConfig)
+
+
+def collate(items: list[dict]) -> dict:
+    import torch
+
+    out = {k: torch.stack([it[k] for it in items]) for k in items[0] if k != "category"}
+    out["category"] = [it["category"] for it in items]
+    return out
+
+
+def validate(model, dataset, n: int, with_geometry: bool) -> dict:
+    """Summaries (network alone; network + geometry) over the first ``n`` samples of ``dataset``."""
+    from houseditto.eval.metrics import joint_errors, summarise
+    from houseditto.pipeline.articulation import ArticulationEstimator
+
+    est_net = ArticulationEstimator(model, dataset.n_points, geometry=None)
+    est_geo = ArticulationEstimator(model, dataset.n_points)
+    rows_net, rows_geo = [], []
+    for i in range(min(n, len(dataset))):
+        s = dataset[i]
+        b, a = s["before"].numpy(), s["after"].numpy()
+        args = (b[:, :3], b[:, 3:], a[:, :3], a[:, 3:], s["contact_before"].numpy(), s["contact_after"].numpy(),
+                np.zeros(3))
+        truth = ("revolute" if int(s["joint_type"]) == 1 else "prismatic", s["axis"].numpy(), s["pivot"].numpy(),
+                 float(s["state"]), b[s["before_mobile"].numpy() > 0.5, :3].mean(axis=0)
+                 if s["before_mobile"].sum() > 0 else np.zeros(3),
+                 s["before_mobile"].numpy() > 0.5, s["after_mobile"].numpy() > 0.5)
+        rows_net.append(joint_errors(est_net.estimate(*args), *truth))
+        if with_geometry:
+            rows_geo.append(joint_errors(est_geo.estimate(*args), *truth))
+    out = {f"net_{k}": v for k, v in summarise(rows_net).items()}
+    if with_geometry:
+        out.update({f"geo_{k}": v for k, v in summarise(rows_geo).items()})
+        out["geo_won"] = float(np.mean([r["source"] == "geometry" for r in rows_geo]))
+    return out
+
+
+def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> list[dict]:
+    import torch
+    from torch.utils.data import DataLoader
+    from tqdm import tqdm
+
+    from houseditto.data.datasets import NO_AUGMENT, ArticulationSamples
+    from houseditto.models.articulation import ArticulationNet, articulation_loss
+    from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    train_ds = ArticulationSamples(list(cfg.data), cfg.n_points, seed=cfg.seed)
+    val_ds = ArticulationSamples(list(cfg.val), cfg.n_points, NO_AUGMENT, seed=cfg.seed + 1)
+    model = ArticulationNet(cfg.net)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
+    config = json.loads(json.dumps(asdict(cfg)))
+    history, start, best = [], 0, -1.0
+    if (out / "last.pt").exists():
+        ck = load_checkpoint(out / "last.pt")
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        sched.load_state_dict(ck["scheduler"])
+        history, start = ck["history"], ck["epoch"]
+        best = max((h.get("net_iou", -1.0) for h in history), default=-1.0)
+    t0 = time.time()
+    for epoch in range(start, cfg.epochs):
+        model.train()
+        train_ds.set_epoch(epoch)
+        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
+        loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True,
+                            collate_fn=collate)
+        losses = []
+        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", unit="batch", disable=not progress)
+        for batch in bar:
+            pred = model(batch["before"], batch["after"], batch["contact_before"], batch["contact_after"])
+            loss, parts = articulation_loss(pred, batch, cfg.net.variant)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(loss.item())
+            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}", **{k: f"{v:.3f}" for k, v in parts.items()})
+        sched.step()
+        model.eval()
+        last = epoch + 1 == cfg.epochs or (cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes)
+        metrics = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "minutes": (time.time() - t0) / 60.0,
+                   **validate(model, val_ds, cfg.val_samples, with_geometry=bool(last))}
+        history.append(json.loads(json.dumps(metrics)))
+        state = {"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
+                 "epoch": epoch + 1, "config": config, "history": history, "kind": "articulation"}
+        save_checkpoint(out / "last.pt", state)
+        if metrics.get("net_iou", -1.0) > best:
+            best = metrics["net_iou"]
+            save_checkpoint(out / "best.pt", {k: state[k] for k in ("model", "config", "history", "epoch", "kind")})
+        atomic_write_json(out / "history.json", history)
+        if progress:
+            tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
+        if last:
+            break
+    return history
+
+
+def load_articulation_model(path):
+    """An :class:`ArticulationNet` in eval mode from a checkpoint or shipped (checksummed) weights."""
+    from houseditto.models.articulation import ArticulationNet
+    from houseditto.train.checkpoint import load_checked, load_checkpoint, tuplify
+
+    path = Path(path)
+    ck = load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
+    net = ck["config"]["net"]
+    model = ArticulationNet(ArticulationNetConfig(variant=net["variant"], levels=tuplify(net["levels"]),
+                                                  fp_widths=tuplify(net["fp_widths"]),
+                                                  attention_heads=net["attention_heads"], head_width=net["head_width"]))
+    model.load_state_dict(ck["model"])
+    return model.eval()

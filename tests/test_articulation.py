@@ -1,0 +1,105 @@
+"""Articulation pieces: every variant runs and trains, consensus and the geometric stage recover joints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from houseditto.assets.scene_spec import load_scene
+from houseditto.conventions import axis_angle_error, axis_position_error_at_part
+from houseditto.eval.metrics import iou, joint_errors
+from houseditto.models.articulation import VARIANTS, ArticulationNet, ArticulationNetConfig, articulation_loss
+from houseditto.pipeline.aggregate import consensus, geometric_only, refine_with_geometry
+from houseditto.sim.gripper import FloatingBallGripper
+from houseditto.sim.oracle import opening_grasps, part_front_normal
+from houseditto.sim.sensing import observe_object
+from houseditto.sim.world import PyBulletWorld
+from houseditto.types import JointEstimate
+
+SMALL = dict(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
+             fp_widths=((32,), (32,)), attention_heads=2, head_width=16)
+
+
+def _batch(b=2, n=128):
+    g = torch.Generator().manual_seed(0)
+    before = torch.rand(b, n, 6, generator=g) - 0.5
+    mobile = (before[..., 1] > 0).float()
+    after = before.clone()
+    after[..., 0] += 0.2 * mobile
+    return {"before": before, "after": after, "before_mobile": mobile, "after_mobile": mobile,
+            "contact_before": torch.zeros(b, 3), "contact_after": torch.tensor([[0.2, 0.0, 0.0]] * b),
+            "axis": torch.tensor([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), "pivot": torch.zeros(b, 3),
+            "state": torch.tensor([-0.2, 0.5]), "joint_type": torch.tensor([0, 1])}
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_every_variant_runs_and_its_loss_falls(variant):
+    torch.manual_seed(0)
+    net = ArticulationNet(ArticulationNetConfig(variant=variant, **SMALL))
+    batch = _batch()
+    opt = torch.optim.Adam(net.parameters(), 3e-3)
+    losses = []
+    for _ in range(15):
+        out = net(batch["before"], batch["after"], batch["contact_before"], batch["contact_after"])
+        loss, _ = articulation_loss(out, batch, variant)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert out["seg_before"].shape == (2, 128)
+    assert np.isfinite(losses).all() and losses[-1] < 0.7 * losses[0]
+
+
+def test_consensus_of_perfect_dense_outputs():
+    rng = np.random.default_rng(0)
+    xyz = rng.uniform(-0.3, 0.3, (500, 3))
+    mobile = xyz[:, 0] > 0
+    axis, pivot = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.1, 0.0])
+    foot = pivot + np.outer((xyz - pivot) @ axis, axis)
+    out = {"seg_before": np.where(mobile, 8.0, -8.0), "seg_after": np.where(mobile, 8.0, -8.0),
+           "type_logits": np.tile([-3.0, 3.0], (500, 1)),
+           "axis": np.tile(axis, (500, 1)) * np.where(rng.random(500) < 0.3, -1, 1)[:, None]
+           + rng.normal(0, 0.05, (500, 3)),
+           "offset": foot - xyz, "state": np.full(500, 0.7)}
+    est = consensus(xyz, xyz, out)
+    assert est.joint_type == "revolute" and est.state == pytest.approx(0.7)
+    assert np.rad2deg(axis_angle_error(est.axis, axis)) < 2.0
+    assert axis_position_error_at_part(xyz[mobile].mean(0), pivot, axis, est.pivot, est.axis) < 0.01
+    assert iou(est.mobile_before, mobile) == 1.0
+
+
+@pytest.fixture(scope="module")
+def pulled_door(tmp_path_factory):
+    from houseditto.assets.apartment import write_object_scene
+
+    path = write_object_scene("pantry", 4, tmp_path_factory.mktemp("pantry"))
+    with PyBulletWorld(load_scene(path)) as world:
+        joint = world.joints[0]
+        before = observe_object(world, joint.part_centre, part_front_normal(world, joint))
+        point, normal, direction = opening_grasps(before, 0, joint)[0]
+        res = FloatingBallGripper(world).pull(point, normal, direction, 0.3)
+        after = observe_object(world, joint.part_centre, part_front_normal(world, joint))
+    return joint, before, after, res
+
+
+def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
+    joint, before, after, res = pulled_door
+    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
+    poor = JointEstimate("revolute", np.array([0.2, 0.0, 1.0]) / np.linalg.norm([0.2, 0, 1]), joint.pivot + 0.1,
+                         0.3, mb, ma, "network", 0.9)
+    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    est = refine_with_geometry(poor, b, a, res.observed.contact_before, res.observed.contact_after)
+    assert est.source == "geometry"
+    err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
+                       joint.part_centre, mb, ma)
+    assert err["axis_deg"] < 1.0 and err["pos_part_m"] < 0.02 and err["state_err"] < 1.0
+
+
+def test_classical_baseline_segments_and_fits_without_a_network(pulled_door):
+    joint, before, after, res = pulled_door
+    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
+    est = geometric_only(before.cloud.xyz, after.cloud.xyz, res.observed.contact_before, res.observed.contact_after)
+    err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
+                       joint.part_centre, mb, ma)
+    assert err["type_ok"] and err["axis_deg"] < 3.0 and err["iou"] > 0.6
