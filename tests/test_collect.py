@@ -116,3 +116,13 @@ def test_a_broken_scene_is_logged_and_skipped(dataset, tmp_path, monkeypatch):
     m = collect(tmp_path, "train", seeds, TINY, workers=1, progress=False)
     assert m["scene_seeds"]["failed"] == [seeds[0]] and m["counts"]["scenes"] == 1
     assert "could not load URDF" in (tmp_path / "failures" / f"scene_{seeds[0]:07d}.json").read_text()
+
+
+@pytest.mark.slow
+def test_ray_executor_writes_the_same_shards(dataset, tmp_path):
+    """The same command scales out: the Ray executor produces the same manifest (needs the [ray] extra)."""
+    pytest.importorskip("ray")
+    root, seeds, full = dataset
+    _copy_scenes(root, tmp_path, seeds[1:])
+    manifest = collect(tmp_path, "train", seeds, TINY, executor="ray", progress=False)
+    assert manifest == full
