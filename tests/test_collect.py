@@ -126,3 +126,28 @@ def test_ray_executor_writes_the_same_shards(dataset, tmp_path):
     _copy_scenes(root, tmp_path, seeds[1:])
     manifest = collect(tmp_path, "train", seeds, TINY, executor="ray", progress=False)
     assert manifest == full
+
+
+def test_datasets_are_deterministic_and_augment_consistently(dataset):
+    from houseditto.conventions import point_line_distance
+
+    root, _, _ = dataset
+    aug = ArticulationSamples(root, n_points=256, seed=3)
+    plain = ArticulationSamples(root, n_points=256, augment=NO_AUGMENT, seed=3)
+    a, b = aug[0], aug[0]
+    torch_equal = all(bool((a[k] == b[k]).all()) for k in ("before", "axis", "pivot"))
+    assert torch_equal
+    aug.set_epoch(1)
+    assert not bool((aug[0]["before"] == a["before"]).all())
+    # rotation about z keeps gravity: z coordinates and axis z-components are unchanged
+    p = plain[0]
+    assert abs(float(a["axis"][2]) - float(p["axis"][2])) < 1e-6
+    assert abs(float(a["axis"].norm()) - 1.0) < 1e-6
+    # the contact keeps its distance to the joint axis under the augmentation
+    da = point_line_distance(a["contact_before"].numpy(), a["pivot"].numpy(), a["axis"].numpy())
+    dp = point_line_distance(p["contact_before"].numpy(), p["pivot"].numpy(), p["axis"].numpy())
+    assert da == pytest.approx(dp, abs=1e-5)
+    blocks = AffordanceBlocks(root, n_points=512, blocks_per_scene=2, seed=5)
+    np.testing.assert_array_equal(blocks[1]["points"].numpy(), blocks[1]["points"].numpy())
+    annotated = AffordanceBlocks(root, n_points=512, blocks_per_scene=2, seed=5, label="annotation")
+    assert (annotated[1]["labels"] >= 0).all()  # annotation-style labels cover every point

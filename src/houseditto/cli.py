@@ -73,7 +73,9 @@ def _cmd_collect(args) -> int:
     from houseditto.data.collect import collect
     from houseditto.data.exploration import CollectConfig
 
-    cfg = replace(CollectConfig(), tries=args.tries, max_parts=args.max_parts)
+    overrides = {k: getattr(args, k) for k in ("tries", "max_parts", "movable_fraction", "structure_fraction",
+                                               "revolute_deg", "prismatic_m") if getattr(args, k) is not None}
+    cfg = replace(CollectConfig(), **overrides)
     seeds = [split_seed(args.split, i) for i in args.scenes]
     m = collect(args.out, args.split, seeds, cfg, args.executor, args.workers, progress=not args.quiet)
     c = m["counts"]
@@ -193,8 +195,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="dataset folder (rerun to resume)")
     s.add_argument("--executor", choices=["local", "ray"], default="local")
     s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
-    s.add_argument("--tries", type=int, default=250, help="interaction points tried per scene")
-    s.add_argument("--max-parts", type=int, default=6, help="parts per scene given articulation samples")
+    s.add_argument("--tries", type=int, default=None, help="interaction points tried per scene (default 250)")
+    s.add_argument("--max-parts", type=int, default=None, help="parts per scene given articulation samples (6)")
+    s.add_argument("--movable-fraction", type=float, default=None, help="share of tries on movable parts (0.5)")
+    s.add_argument("--structure-fraction", type=float, default=None, help="share of tries on walls, floor (0.15)")
+    s.add_argument("--revolute-deg", type=float, default=None, help="a revolute part moved past this counts (15)")
+    s.add_argument("--prismatic-m", type=float, default=None, help="a prismatic part moved past this counts (0.05)")
     s.set_defaults(func=_cmd_collect)
 
     s = sub.add_parser("train", help="train a network (CPU; rerun with the same --out to resume)")
