@@ -9,6 +9,20 @@ import pytest
 FIXTURES = Path(__file__).parent / "fixtures"
 
 
+def _tiny_collect_config():
+    from dataclasses import replace
+
+    from houseditto.data.exploration import CollectConfig
+    from houseditto.sim.sensing import ObserveConfig, ScanConfig
+
+    return replace(CollectConfig(), tries=30, max_parts=2, scan=ScanConfig(width=240, height=180, voxel_m=0.03),
+                   observe=ObserveConfig(width=240, height=180))
+
+
+TINY = _tiny_collect_config()
+"""A collection config small enough for tests: 30 tries, 2 parts, low-resolution renders."""
+
+
 @pytest.fixture(scope="session")
 def object_scene_factory(tmp_path_factory):
     """``make(category, seed)`` → path of a one-object scene.json (written once per session)."""
@@ -36,3 +50,14 @@ def one_room_apartment(tmp_path_factory) -> Path:
 def mesh_scene() -> Path:
     """A user-style scene: OBJ meshes, gram-weight links, continuous hinge, fixed handle, no floor."""
     return FIXTURES / "mesh_cabinet" / "scene.json"
+
+
+@pytest.fixture(scope="session")
+def dataset(tmp_path_factory):
+    """A real two-scene training set (one-room apartments): (root, seeds, manifest)."""
+    from houseditto.assets.apartment import generate_apartment, split_seed
+    from houseditto.data.collect import collect
+
+    seeds = [s for s in (split_seed("train", i) for i in range(200)) if len(generate_apartment(s)[0]) == 1][:2]
+    root = tmp_path_factory.mktemp("train")
+    return root, seeds, collect(root, "train", seeds, TINY, workers=1, progress=False)

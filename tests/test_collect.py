@@ -9,19 +9,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from houseditto.assets.apartment import generate_apartment, split_seed, write_apartment
+from conftest import TINY
+from houseditto.assets.apartment import write_apartment
 from houseditto.assets.scene_spec import load_scene
 from houseditto.data.collect import collect
 from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks, ArticulationSamples
-from houseditto.data.exploration import CollectConfig, relabel
+from houseditto.data.exploration import relabel
 from houseditto.data.stats import dataset_stats, format_stats
 from houseditto.data.storage import load_shard
 from houseditto.sim.gripper import FloatingBallGripper, PullConfig, pull_directions
-from houseditto.sim.sensing import ObserveConfig, ScanConfig
 from houseditto.sim.world import PyBulletWorld
-
-TINY = replace(CollectConfig(), tries=30, max_parts=2, scan=ScanConfig(width=240, height=180, voxel_m=0.03),
-               observe=ObserveConfig(width=240, height=180))
 
 
 def _copy_scenes(src, dst, seeds) -> None:
@@ -31,19 +28,6 @@ def _copy_scenes(src, dst, seeds) -> None:
     for s in seeds:
         for ext in ("npz", "json"):
             shutil.copy(src / "shards" / f"scene_{s:07d}.{ext}", dst / "shards")
-
-
-def _one_room_seeds(n: int) -> list[int]:
-    seeds = [split_seed("train", i) for i in range(200)]
-    return [s for s in seeds if len(generate_apartment(s)[0]) == 1][:n]
-
-
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("train")
-    seeds = _one_room_seeds(2)
-    manifest = collect(root, "train", seeds, TINY, workers=1, progress=False)
-    return root, seeds, manifest
 
 
 def test_collection_produces_both_datasets(dataset):

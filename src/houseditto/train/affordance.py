@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.io_utils import atomic_write_json
 from houseditto.models.affordance import AffordanceNetConfig
 
 
@@ -121,7 +120,7 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
 
     from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks
     from houseditto.models.affordance import AffordanceNet, bce_dice_loss
-    from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+    from houseditto.train.loop import resume, save_epoch
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -136,15 +135,8 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     model = AffordanceNet(cfg.net)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
-    history, start_epoch, best = [], 0, -1.0
     config = json.loads(json.dumps(asdict(cfg)))
-    if (out / "last.pt").exists():
-        ck = load_checkpoint(out / "last.pt")
-        model.load_state_dict(ck["model"])
-        opt.load_state_dict(ck["optimizer"])
-        sched.load_state_dict(ck["scheduler"])
-        history, start_epoch = ck["history"], ck["epoch"]
-        best = max((h["val_ap"] for h in history), default=-1.0)
+    history, start_epoch = resume(out, model, opt, sched)
     t0 = time.time()
     for epoch in range(start_epoch, cfg.epochs):
         model.train()
@@ -164,15 +156,8 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
         metrics = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "lr": sched.get_last_lr()[0],
                    "minutes": (time.time() - t0) / 60.0, **evaluate_blocks(model, val_loader),
                    **hotspot_precision_proxy(model, cfg.val, cfg.val_scenes_for_hotspots)}
-        history.append(json.loads(json.dumps(metrics)))  # plain floats: loadable with weights_only
-        state = {"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
-                 "epoch": epoch + 1, "config": config, "history": history, "kind": "affordance"}
-        save_checkpoint(out / "last.pt", state)
-        if metrics["val_ap"] > best:
-            best = metrics["val_ap"]
-            save_checkpoint(out / "best.pt", {"model": model.state_dict(), "config": config, "history": history,
-                                              "epoch": epoch + 1, "kind": "affordance"})
-        atomic_write_json(out / "history.json", history)
+        history.append(metrics)
+        save_epoch(out, model, opt, sched, config, history, "affordance", "val_ap")
         if progress:
             tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
         if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:

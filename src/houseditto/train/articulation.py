@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.io_utils import atomic_write_json
 from houseditto.models.articulation import ArticulationNetConfig
 
 
@@ -78,7 +77,7 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
 
     from houseditto.data.datasets import NO_AUGMENT, ArticulationSamples
     from houseditto.models.articulation import ArticulationNet, articulation_loss
-    from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+    from houseditto.train.loop import resume, save_epoch
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -91,14 +90,7 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
     config = json.loads(json.dumps(asdict(cfg)))
-    history, start, best = [], 0, -1.0
-    if (out / "last.pt").exists():
-        ck = load_checkpoint(out / "last.pt")
-        model.load_state_dict(ck["model"])
-        opt.load_state_dict(ck["optimizer"])
-        sched.load_state_dict(ck["scheduler"])
-        history, start = ck["history"], ck["epoch"]
-        best = max((h.get("net_iou", -1.0) for h in history), default=-1.0)
+    history, start = resume(out, model, opt, sched)
     t0 = time.time()
     for epoch in range(start, cfg.epochs):
         model.train()
@@ -121,14 +113,8 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
         last = epoch + 1 == cfg.epochs or (cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes)
         metrics = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "minutes": (time.time() - t0) / 60.0,
                    **validate(model, val_ds, cfg.val_samples, with_geometry=bool(last))}
-        history.append(json.loads(json.dumps(metrics)))
-        state = {"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
-                 "epoch": epoch + 1, "config": config, "history": history, "kind": "articulation"}
-        save_checkpoint(out / "last.pt", state)
-        if metrics.get("net_iou", -1.0) > best:
-            best = metrics["net_iou"]
-            save_checkpoint(out / "best.pt", {k: state[k] for k in ("model", "config", "history", "epoch", "kind")})
-        atomic_write_json(out / "history.json", history)
+        history.append(metrics)
+        save_epoch(out, model, opt, sched, config, history, "articulation", "net_iou")
         if progress:
             tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
         if last:

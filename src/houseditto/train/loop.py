@@ -1,0 +1,39 @@
+"""What every training run shares: resuming from ``last.pt`` and saving an epoch.
+
+Run folder: ``last.pt`` (model, optimizer, scheduler, epoch, config, history — resumable),
+``best.pt`` (model of the best epoch by ``best_key``), ``history.json`` (per-epoch metrics).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from houseditto.io_utils import atomic_write_json
+from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+
+
+def resume(out: Path, model, opt, sched) -> tuple[list[dict], int]:
+    """Load ``out/last.pt`` into the objects if it exists; (history, finished epochs)."""
+    if not (out / "last.pt").exists():
+        return [], 0
+    ck = load_checkpoint(out / "last.pt")
+    model.load_state_dict(ck["model"])
+    opt.load_state_dict(ck["optimizer"])
+    sched.load_state_dict(ck["scheduler"])
+    return ck["history"], ck["epoch"]
+
+
+def save_epoch(out: Path, model, opt, sched, config: dict, history: list[dict], kind: str, best_key: str) -> None:
+    """Append-only bookkeeping after an epoch (``history[-1]`` is the epoch just finished)."""
+    history[-1] = json.loads(json.dumps(history[-1]))  # plain floats: loadable with weights_only
+    epoch = history[-1]["epoch"]
+    state = {"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
+             "epoch": epoch, "config": config, "history": history, "kind": kind}
+    save_checkpoint(out / "last.pt", state)
+    scores = [h.get(best_key, -math.inf) for h in history]
+    scores = [-math.inf if s != s else s for s in scores]  # NaN never wins
+    if scores[-1] >= max(scores):
+        save_checkpoint(out / "best.pt", {k: state[k] for k in ("model", "config", "history", "epoch", "kind")})
+    atomic_write_json(out / "history.json", history)

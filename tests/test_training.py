@@ -1,0 +1,44 @@
+"""Training runs for real on a tiny dataset, checkpoints, resumes, and reloads for inference."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+
+from houseditto.models.affordance import AffordanceNetConfig
+from houseditto.models.articulation import ArticulationNetConfig
+from houseditto.train.affordance import AffordanceTrainConfig, load_affordance_model, train_affordance
+from houseditto.train.articulation import ArticulationTrainConfig, load_articulation_model, train_articulation
+
+TINY_AFF = AffordanceNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
+                               fp_widths=((32,), (16,)), head_width=16)
+TINY_ART = ArticulationNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
+                                 fp_widths=((32,), (32,)), attention_heads=2, head_width=16)
+
+
+def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
+    root, _, _ = dataset
+    cfg = AffordanceTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "run"), epochs=1,
+                                batch_size=4, n_points=256, blocks_per_scene=4, val_blocks_per_scene=2,
+                                val_scenes_for_hotspots=1, net=TINY_AFF)
+    first = train_affordance(cfg, progress=False)
+    assert [h["epoch"] for h in first] == [1]
+    resumed = train_affordance(replace(cfg, epochs=2), progress=False)
+    assert [h["epoch"] for h in resumed] == [1, 2] and json.dumps(resumed[0]) == json.dumps(first[0])
+    assert json.loads((tmp_path / "run" / "history.json").read_text())[-1]["epoch"] == 2
+    model = load_affordance_model(tmp_path / "run" / "best.pt")
+    assert sum(p.numel() for p in model.parameters()) > 0
+    assert 0.0 <= resumed[-1]["val_ap"] <= 1.0 and np.isfinite(resumed[-1]["train_loss"])
+
+
+def test_articulation_training_runs_validation_with_geometry(dataset, tmp_path):
+    root, _, _ = dataset
+    cfg = ArticulationTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "art"), epochs=1,
+                                  batch_size=2, n_points=256, val_samples=2, net=TINY_ART)
+    (h,) = train_articulation(cfg, progress=False)
+    assert np.isfinite(h["train_loss"]) and 0.0 <= h["net_iou"] <= 1.0
+    assert "geo_iou" in h and 0.0 <= h["geo_won"] <= 1.0  # the last epoch also scores the geometric stage
+    model = load_articulation_model(tmp_path / "art" / "best.pt")
+    assert model.cfg.variant == "full"
