@@ -5,7 +5,9 @@
 
 For every val scene (seeds never used in training): scan with the default pipeline settings, predict
 the affordance map, point NMS (score ≥ 0.5, 15 cm), pull every hotspot in the paper's three directions
-and count it a success when a part moved > 15° / 5 cm. Also times inference on a 200k-point scan.
+and count it a success when a part moved > 15° / 5 cm. NMS keeps points in descending score order, so
+the hotspots at a higher threshold are exactly the kept ones scoring above it: one set of pulls gives
+precision at every threshold. Also times inference on a 200k-point scan.
 """
 
 from __future__ import annotations
@@ -36,7 +38,9 @@ def main() -> None:
     ap.add_argument("--out", default="results/affordance_eval.json")
     args = ap.parse_args()
     models = {Path(m).stem: load_affordance_model(m) for m in args.models}
-    per_model = {name: {"outcomes": [], "parts_found": 0, "parts": 0} for name in models}
+    thresholds = (0.5, 0.6, 0.7, 0.8, 0.9)
+    per_model = {name: {"outcomes": [], "scores": [], "found": {t: 0 for t in thresholds}, "parts": 0}
+                 for name in models}
     timing = None
     for i in range(args.scenes):
         seed = split_seed("val", i)
@@ -51,7 +55,10 @@ def main() -> None:
                 outcomes = judge_hotspots(world, hotspots)
                 rec = per_model[name]
                 rec["outcomes"] += [o.success for o in outcomes]
-                rec["parts_found"] += len({o.moved_part for o in outcomes if o.success})
+                rec["scores"] += [h.score for h in hotspots]
+                for t in thresholds:
+                    rec["found"][t] += len({o.moved_part for o, h in zip(outcomes, hotspots)
+                                            if o.success and h.score >= t})
                 rec["parts"] += len(world.joints)
                 print(f"scene {seed}: {name:28s} {len(hotspots):3d} hotspots, precision {precision(outcomes):.2f}, "
                       f"inference {dt:.1f} s on {len(scan):,} points")
@@ -61,12 +68,16 @@ def main() -> None:
                 predict_affordance(next(iter(models.values())), sub)
                 timing = time.perf_counter() - t
     rows = []
-    print(f"\n{'model':30s} {'hotspots':>9s} {'precision':>10s} {'parts moved':>12s}")
+    print(f"\n{'model':30s} {'min score':>9s} {'hotspots':>9s} {'precision':>10s} {'parts moved':>12s}")
     for name, rec in per_model.items():
-        p = float(np.mean(rec["outcomes"])) if rec["outcomes"] else float("nan")
-        cov = rec["parts_found"] / max(rec["parts"], 1)
-        rows.append({"model": name, "hotspots": len(rec["outcomes"]), "precision": p, "part_coverage": cov})
-        print(f"{name:30s} {len(rec['outcomes']):9d} {p:10.3f} {cov:12.3f}")
+        ok, sc = np.asarray(rec["outcomes"], bool), np.asarray(rec["scores"])
+        for t in thresholds:
+            keep = sc >= t
+            p = float(ok[keep].mean()) if keep.any() else float("nan")
+            cov = rec["found"][t] / max(rec["parts"], 1)
+            rows.append({"model": name, "min_score": t, "hotspots": int(keep.sum()), "precision": p,
+                         "part_coverage": cov})
+            print(f"{name:30s} {t:9.1f} {int(keep.sum()):9d} {p:10.3f} {cov:12.3f}")
     print(f"inference on a 200k-point scan: {timing:.1f} s" if timing else "no scan reached 200k points")
     atomic_write_json(args.out, {"val_scenes": args.scenes, "machine": platform.machine(), "rows": rows,
                                  "inference_200k_s": timing})

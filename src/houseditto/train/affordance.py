@@ -18,26 +18,18 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.models.affordance import AffordanceNetConfig
+from houseditto.train.loop import RunConfig
 
 
 @dataclass(frozen=True)
-class AffordanceTrainConfig:
-    data: tuple[str, ...] = ("data/train",)
-    val: tuple[str, ...] = ("data/val",)
+class AffordanceTrainConfig(RunConfig):
     out: str = "runs/affordance"
     label: str = "tried"
-    epochs: int = 12
-    batch_size: int = 8
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
     n_points: int = 2048
     block_m: float = 1.5
     blocks_per_scene: int = 16
     val_blocks_per_scene: int = 6
     val_scenes_for_hotspots: int = 3
-    seed: int = 0
-    threads: int = 0
-    max_minutes: float = 0.0
     net: AffordanceNetConfig = field(default_factory=AffordanceNetConfig)
 
 

@@ -16,22 +16,15 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.models.articulation import ArticulationNetConfig
+from houseditto.train.loop import RunConfig
 
 
 @dataclass(frozen=True)
-class ArticulationTrainConfig:
-    data: tuple[str, ...] = ("data/train",)
-    val: tuple[str, ...] = ("data/val",)
+class ArticulationTrainConfig(RunConfig):
     out: str = "runs/articulation_full"
     epochs: int = 15
-    batch_size: int = 8
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
     n_points: int = 1024
     val_samples: int = 120
-    seed: int = 0
-    threads: int = 0
-    max_minutes: float = 0.0
     net: ArticulationNetConfig = field(default_factory=ArticulationNetConfig)
 
 

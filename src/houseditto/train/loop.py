@@ -8,10 +8,28 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from houseditto.io_utils import atomic_write_json
 from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The fields every training run has: data and val dataset folders, run folder, schedule, seed,
+    torch threads (0: torch's default) and a wall-clock limit in minutes (0: none)."""
+
+    data: tuple[str, ...] = ("data/train",)
+    val: tuple[str, ...] = ("data/val",)
+    out: str = "runs/run"
+    epochs: int = 12
+    batch_size: int = 8
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    seed: int = 0
+    threads: int = 0
+    max_minutes: float = 0.0
 
 
 def resume(out: Path, model, opt, sched) -> tuple[list[dict], int]:
