@@ -7,7 +7,7 @@ only sees local coordinates. Loss: BCE + Dice over labelled points only (label â
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import torch
 from torch import nn
@@ -32,7 +32,6 @@ class AffordanceNetConfig:
     fp_widths: tuple = ((256, 256), (256, 128), (128, 128), (128, 128))
     head_width: int = 64
     dropout: float = 0.3
-    extras: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -24,7 +24,7 @@ def opening_grasps(obs: ObjectObservation, part: int, joint: JointSpec, limit: i
     mask = cloud.truth.part_index == part
     if mask.sum() < 10:
         return []
-    normals = estimate_normals(cloud.xyz, obs.camera_eyes)[mask]
+    normals = estimate_normals(cloud.xyz, obs.camera_eyes, at=np.flatnonzero(mask))
     pts = cloud.xyz[mask].astype(np.float64)
     centre = pts.mean(axis=0)
     to_cam = unit(np.mean(obs.camera_eyes, axis=0) - centre)

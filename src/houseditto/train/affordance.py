@@ -108,11 +108,10 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     """Train (or resume) and return the per-epoch history."""
     import torch
     from torch.utils.data import DataLoader
-    from tqdm import tqdm
 
     from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks
     from houseditto.models.affordance import AffordanceNet, bce_dice_loss
-    from houseditto.train.loop import resume, save_epoch
+    from houseditto.train.loop import log_epoch, resume, save_epoch, train_epoch
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -131,27 +130,19 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     history, start_epoch = resume(out, model, opt, sched)
     t0 = time.time()
     for epoch in range(start_epoch, cfg.epochs):
-        model.train()
         train_ds.set_epoch(epoch)
         gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
         loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True)
-        losses = []
-        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", unit="batch", disable=not progress)
-        for batch in bar:
-            loss = bce_dice_loss(model(batch["points"]), batch["labels"])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            losses.append(loss.item())
-            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
+        train_loss = train_epoch(model, opt, loader,
+                                 lambda b: (bce_dice_loss(model(b["points"]), b["labels"]), {}),
+                                 f"epoch {epoch + 1}/{cfg.epochs}", progress)
         sched.step()
-        metrics = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "lr": sched.get_last_lr()[0],
+        metrics = {"epoch": epoch + 1, "train_loss": train_loss, "lr": sched.get_last_lr()[0],
                    "minutes": (time.time() - t0) / 60.0, **evaluate_blocks(model, val_loader),
                    **hotspot_precision_proxy(model, cfg.val, cfg.val_scenes_for_hotspots)}
         history.append(metrics)
         save_epoch(out, model, opt, sched, config, history, "affordance", "val_ap")
-        if progress:
-            tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
+        log_epoch(metrics, progress)
         if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:
             break
     return history
@@ -160,13 +151,9 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
 def load_affordance_model(path):
     """An :class:`AffordanceNet` in eval mode from a checkpoint or shipped weights (checksummed)."""
     from houseditto.models.affordance import AffordanceNet
-    from houseditto.train.checkpoint import load_checked, load_checkpoint, tuplify
+    from houseditto.train.checkpoint import config_from_dict, load_weights
 
-    path = Path(path)
-    ck = load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
-    net_cfg = ck["config"]["net"]
-    model = AffordanceNet(AffordanceNetConfig(
-        levels=tuplify(net_cfg["levels"]), fp_widths=tuplify(net_cfg["fp_widths"]),
-        head_width=net_cfg["head_width"], dropout=net_cfg["dropout"]))
+    ck = load_weights(path)
+    model = AffordanceNet(config_from_dict(AffordanceNetConfig, ck["config"]["net"]))
     model.load_state_dict(ck["model"])
     return model.eval()

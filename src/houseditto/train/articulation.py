@@ -66,11 +66,10 @@ def validate(model, dataset, n: int, with_geometry: bool) -> dict:
 def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> list[dict]:
     import torch
     from torch.utils.data import DataLoader
-    from tqdm import tqdm
 
     from houseditto.data.datasets import NO_AUGMENT, ArticulationSamples
     from houseditto.models.articulation import ArticulationNet, articulation_loss
-    from houseditto.train.loop import resume, save_epoch
+    from houseditto.train.loop import log_epoch, resume, save_epoch, train_epoch
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -85,31 +84,24 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
     config = json.loads(json.dumps(asdict(cfg)))
     history, start = resume(out, model, opt, sched)
     t0 = time.time()
+    def loss_fn(batch):
+        pred = model(batch["before"], batch["after"], batch["contact_before"], batch["contact_after"])
+        return articulation_loss(pred, batch, cfg.net.variant)
+
     for epoch in range(start, cfg.epochs):
-        model.train()
         train_ds.set_epoch(epoch)
         gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
         loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True,
                             collate_fn=collate)
-        losses = []
-        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", unit="batch", disable=not progress)
-        for batch in bar:
-            pred = model(batch["before"], batch["after"], batch["contact_before"], batch["contact_after"])
-            loss, parts = articulation_loss(pred, batch, cfg.net.variant)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            losses.append(loss.item())
-            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}", **{k: f"{v:.3f}" for k, v in parts.items()})
+        train_loss = train_epoch(model, opt, loader, loss_fn, f"epoch {epoch + 1}/{cfg.epochs}", progress)
         sched.step()
         model.eval()
         last = epoch + 1 == cfg.epochs or (cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes)
-        metrics = {"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "minutes": (time.time() - t0) / 60.0,
+        metrics = {"epoch": epoch + 1, "train_loss": train_loss, "minutes": (time.time() - t0) / 60.0,
                    **validate(model, val_ds, cfg.val_samples, with_geometry=bool(last))}
         history.append(metrics)
         save_epoch(out, model, opt, sched, config, history, "articulation", "net_iou")
-        if progress:
-            tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
+        log_epoch(metrics, progress)
         if last:
             break
     return history
@@ -118,13 +110,9 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
 def load_articulation_model(path):
     """An :class:`ArticulationNet` in eval mode from a checkpoint or shipped (checksummed) weights."""
     from houseditto.models.articulation import ArticulationNet
-    from houseditto.train.checkpoint import load_checked, load_checkpoint, tuplify
+    from houseditto.train.checkpoint import config_from_dict, load_weights
 
-    path = Path(path)
-    ck = load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
-    net = ck["config"]["net"]
-    model = ArticulationNet(ArticulationNetConfig(variant=net["variant"], levels=tuplify(net["levels"]),
-                                                  fp_widths=tuplify(net["fp_widths"]),
-                                                  attention_heads=net["attention_heads"], head_width=net["head_width"]))
+    ck = load_weights(path)
+    model = ArticulationNet(config_from_dict(ArticulationNetConfig, ck["config"]["net"]))
     model.load_state_dict(ck["model"])
     return model.eval()

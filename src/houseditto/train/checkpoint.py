@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+from dataclasses import fields
 from pathlib import Path
 
 from houseditto.errors import InputFileError
@@ -71,6 +72,18 @@ def load_checked(path: str | Path) -> dict:
         raise InputFileError(path, f"checksum mismatch (SHA256SUMS says {want[:12]}…, file is {got[:12]}…); "
                                    "the file is corrupt or was replaced")
     return load_checkpoint(path)
+
+
+def load_weights(path: str | Path) -> dict:
+    """Shipped weights (a folder with ``SHA256SUMS``: verified) or a run's checkpoint."""
+    path = Path(path)
+    return load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
+
+
+def config_from_dict(cls, d: dict):
+    """A frozen config dataclass from its saved JSON dict (lists back to tuples, unknown keys dropped)."""
+    names = {f.name for f in fields(cls)}
+    return cls(**{k: tuplify(v) for k, v in d.items() if k in names})
 
 
 def write_sha256sums(folder: str | Path) -> None:

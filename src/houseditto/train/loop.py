@@ -32,6 +32,31 @@ class RunConfig:
     max_minutes: float = 0.0
 
 
+def train_epoch(model, opt, loader, loss_fn, desc: str, progress: bool) -> float:
+    """One pass: ``loss_fn(batch) → (loss, {name: float})``; returns the mean loss."""
+    import numpy as np
+    from tqdm import tqdm
+
+    model.train()
+    losses = []
+    bar = tqdm(loader, desc=desc, unit="batch", disable=not progress)
+    for batch in bar:
+        loss, parts = loss_fn(batch)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+        bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}", **{k: f"{v:.3f}" for k, v in parts.items()})
+    return float(np.mean(losses)) if losses else float("nan")
+
+
+def log_epoch(metrics: dict, progress: bool) -> None:
+    if progress:
+        from tqdm import tqdm
+
+        tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
+
+
 def resume(out: Path, model, opt, sched) -> tuple[list[dict], int]:
     """Load ``out/last.pt`` into the objects if it exists; (history, finished epochs)."""
     if not (out / "last.pt").exists():
