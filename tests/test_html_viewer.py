@@ -249,3 +249,57 @@ def test_chromium_screenshot_shows_cloud(tmp_path):
     assert body, dom[:500]
     assert 'data-ready="1"' in body.group(0)
     assert f'data-points-drawn="{len(cube)}"' in body.group(0)
+
+
+def _shoot(page: Path, tmp_path: Path, tag: str) -> tuple[np.ndarray, str]:
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             "--window-size=800,600", "--virtual-time-budget=5000"]
+    png = tmp_path / f"{tag}.png"
+    subprocess.run([_chromium(), *flags, f"--user-data-dir={tmp_path / (tag + '1')}", f"--screenshot={png}",
+                    page.as_uri()], capture_output=True, timeout=120, check=False)
+    dom = subprocess.run([_chromium(), *flags, f"--user-data-dir={tmp_path / (tag + '2')}", "--dump-dom",
+                          page.as_uri()], capture_output=True, text=True, timeout=120, check=False).stdout
+    assert png.exists(), "chromium wrote no screenshot"
+    return _decode_png(png.read_bytes()).astype(int), dom
+
+
+@pytest.mark.skipif(_chromium() is None, reason="chromium not installed")
+def test_chromium_joint_slider_moves_the_part(tmp_path):
+    """A layer on a prismatic joint is drawn where its joint value puts it (slider start value)."""
+    from houseditto.viz.html_viewer import LayerJoint
+
+    still = _layer(_cube(10, center=(0.0, -1.5, 0.0), half=0.3), "static", color=(0.0, 1.0, 0.0))
+    xs = []
+    for value in (0.0, 2.0):
+        joint = LayerJoint("slide", "prismatic", (0.0, 1.0, 0.0), (0.0, 0.0, 0.0), 0.0, 2.0, value)
+        part = CloudLayer("part", _cube(10, half=0.3), np.tile([1.0, 0.0, 0.0], (1000, 1)), joint=joint)
+        page = tmp_path / f"joint_{value}.html"
+        write_viewer_html(page, [still, part], "joint")
+        img, dom = _shoot(page, tmp_path, f"v{value}")
+        red = (img[..., 0] > 150) & (img[..., 1] < 90) & (img[..., 2] < 90)
+        assert red.sum() > 500, red.sum()
+        xs.append(np.nonzero(red)[1].mean())
+        assert f'data-joint-values=",{value:.4f}"' in dom
+        assert 'data-joint="1"' in page.read_text() and "animate joints" in page.read_text()
+    assert abs(xs[1] - xs[0]) > 60, xs  # moved 2 m across the view
+
+
+@pytest.mark.skipif(_chromium() is None, reason="chromium not installed")
+def test_chromium_twin_viewer_draws_static_and_parts(tmp_path):
+    from houseditto.pipeline.scene_model import DiscoveredPart, SceneModel
+    from houseditto.viz.scene_views import write_twin_viewer
+
+    wall = _cube(12, center=(0.0, 0.0, 1.0), half=1.0)
+    wall = wall[np.abs(wall[:, 0] + 1.0) < 1e-6]  # the x = -1 face
+    door = _cube(12, center=(0.0, 0.0, 0.5), half=0.4)
+    door = door[np.abs(door[:, 0] - 0.4) < 1e-6]
+    part = DiscoveredPart(0, "revolute", np.array([0.0, 0.0, 1.0]), np.array([0.4, -0.4, 0.5]), (0.0, 1.2),
+                          door.astype(np.float32), door.astype(np.float32), 1.2, "geometry")
+    model = SceneModel([part], wall, np.full_like(wall, 0.5), "test")
+    page = write_twin_viewer(model, tmp_path / "viewer.html", "twin")
+    img, dom = _shoot(page, tmp_path, "twin")
+    non_bg = np.abs(img - BG).max(axis=-1) > 12
+    assert non_bg.sum() > 3000
+    assert 'data-ready="1"' in dom and "data-joint-values" in dom
+    assert "http://" not in page.read_text() and "https://" not in page.read_text()

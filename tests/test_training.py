@@ -33,12 +33,12 @@ def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
     assert 0.0 <= resumed[-1]["val_ap"] <= 1.0 and np.isfinite(resumed[-1]["train_loss"])
 
 
-def test_articulation_training_runs_validation_with_geometry(dataset, tmp_path):
+def test_articulation_training_runs_and_validates(dataset, tmp_path):
     root, _, _ = dataset
     cfg = ArticulationTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "art"), epochs=1,
                                   batch_size=2, n_points=256, val_samples=2, net=TINY_ART)
     (h,) = train_articulation(cfg, progress=False)
     assert np.isfinite(h["train_loss"]) and 0.0 <= h["net_iou"] <= 1.0
-    assert "geo_iou" in h and 0.0 <= h["geo_won"] <= 1.0  # the last epoch also scores the geometric stage
+    assert h["net_n"] == 2 and np.isfinite(h["net_type_acc"])
     model = load_articulation_model(tmp_path / "art" / "best.pt")
     assert model.cfg.variant == "full"

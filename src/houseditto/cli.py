@@ -99,7 +99,7 @@ def _cmd_train_affordance(args) -> int:
     cfg = replace(AffordanceTrainConfig(), data=tuple(args.data), val=tuple(args.val), out=args.out,
                   label=args.label, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                   n_points=args.points, blocks_per_scene=args.blocks_per_scene, seed=args.seed,
-                  threads=args.threads, max_minutes=args.max_minutes)
+                  threads=args.threads, max_minutes=args.max_minutes, init=args.init or "")
     history = train_affordance(cfg, progress=not args.quiet)
     if history:
         last = history[-1]
@@ -147,13 +147,42 @@ def _cmd_hotspots(args) -> int:
     return 0
 
 
+def _cmd_run(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.errors import InputFileError
+    from houseditto.pipeline.system import SystemConfig, run_recorded, run_scene
+
+    cfg = SystemConfig(noise=args.noise, seed=args.seed, geometry=not args.no_geometry)
+    if args.affordance_weights:
+        cfg = replace(cfg, affordance_weights=args.affordance_weights)
+    if args.articulation_weights:
+        cfg = replace(cfg, articulation_weights=args.articulation_weights)
+    if args.max_hotspots is not None:
+        cfg = replace(cfg, explore=replace(cfg.explore, max_hotspots_tried=args.max_hotspots))
+    if args.refine_rounds is not None:
+        cfg = replace(cfg, explore=replace(cfg.explore, refine_rounds=args.refine_rounds))
+    if args.scan or args.interactions:
+        if not (args.scan and args.interactions):
+            raise InputFileError(args.scan or args.interactions, "--scan and --interactions go together")
+        run_recorded(args.scan, args.interactions, args.out, args.up, cfg, progress=not args.quiet)
+    else:
+        run_scene(args.scene, args.out, cfg, progress=not args.quiet)
+    if not args.quiet:
+        print(Path(args.out, "report.md").read_text())
+        print(f"outputs in {args.out}/: articulation.json, scene.urdf, viewer.html, report.md")
+    return 0
+
+
 def _say(args, msg: str) -> None:
     if not getattr(args, "quiet", False):
         print(msg)
 
 
 def _default_weights(name: str) -> Path:
-    return Path(__file__).resolve().parents[2] / "weights" / name
+    from houseditto.train.checkpoint import WEIGHTS_DIR
+
+    return WEIGHTS_DIR / name
 
 
 def _categories() -> list[str]:
@@ -209,8 +238,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--data", nargs="+", default=["data/train"], help="training dataset folder(s)")
     t.add_argument("--val", nargs="+", default=["data/val"], help="validation dataset folder(s)")
     t.add_argument("--out", default="runs/affordance", help="run folder: last.pt, best.pt, history.json")
-    t.add_argument("--label", choices=["tried", "annotation"], default="tried",
-                   help="tried: the robot's own pull outcomes; annotation: every openable-part point positive")
+    t.add_argument("--label", choices=["tried", "tried-static", "annotation"], default="tried",
+                   help="tried: pull outcomes only; tried-static: plus every static point as a known negative "
+                        "(a pull on static geometry cannot move a part); annotation: every part point positive")
+    t.add_argument("--init", default=None, help="start from these weights (fine-tuning)")
     t.add_argument("--epochs", type=int, default=12)
     t.add_argument("--batch-size", type=int, default=8)
     t.add_argument("--lr", type=float, default=1e-3)
@@ -244,6 +275,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--radius", type=float, default=0.15, help="NMS suppression radius in metres")
     s.add_argument("--html", default=None, help="viewer page (default: beside --out)")
     s.set_defaults(func=_cmd_hotspots)
+
+    s = sub.add_parser("run", help="scan, poke and model a scene: articulation.json, scene.urdf, viewer.html")
+    s.add_argument("--scene", default=None, help="scene.json (default: the built-in test apartment 0)")
+    s.add_argument("--out", default="out", help="output folder (default out/)")
+    s.add_argument("--scan", default=None, help="a real scan (.ply/.pcd/.npz, metres) instead of a simulated scene")
+    s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
+    s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis (with --scan)")
+    s.add_argument("--max-hotspots", type=int, default=None, help="stop after trying this many hotspots")
+    s.add_argument("--refine-rounds", type=int, default=None, help="refinement rounds per part (default 3)")
+    s.add_argument("--no-geometry", action="store_true", help="network estimate only (no geometric stage)")
+    s.add_argument("--noise", action="store_true", help="simulate sensor noise")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--affordance-weights", default=None)
+    s.add_argument("--articulation-weights", default=None)
+    s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("data", help="dataset tools")
     data_sub = s.add_subparsers(dest="data_verb", required=True, metavar="TOOL")

@@ -37,18 +37,18 @@ class IcpResult:
 
 
 def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: int = 50, trim: float = 0.2,
-        inlier_m: float = 0.01, tol_m: float = 1e-6, anchor: tuple | None = None) -> IcpResult:
+        inlier_m: float = 0.01, tol_m: float = 1e-6, anchor: tuple | None = None, tree=None) -> IcpResult:
     """Trimmed point-to-point ICP (the worst ``trim`` fraction of pairs dropped each iteration).
 
     ``anchor = (a_src (3,), a_dst (3,), weight)`` adds one known correspondence (e.g. the gripper's
     contact point before and after a pull) carrying ``weight`` of the total weight; it pins the
-    in-plane sliding that flat fronts otherwise allow.
+    in-plane sliding that flat fronts otherwise allow. ``tree``: a prebuilt ``cKDTree(dst)``.
     """
     from scipy.spatial import cKDTree
 
     src = np.asarray(src, dtype=np.float64)
     dst = np.asarray(dst, dtype=np.float64)
-    tree = cKDTree(dst)
+    tree = cKDTree(dst) if tree is None else tree
     r = np.eye(3) if init_r is None else np.asarray(init_r, dtype=np.float64)
     t = np.zeros(3) if init_t is None else np.asarray(init_t, dtype=np.float64)
     keep_n = max(3, int(len(src) * (1.0 - trim)))
@@ -80,37 +80,55 @@ def best_icp(src: np.ndarray, dst: np.ndarray, **kw) -> IcpResult:
     return a if a.rmse_m <= b.rmse_m else b
 
 
-def fit_part_motion(src: np.ndarray, dst: np.ndarray, contact_before, contact_after,
-                    anchor_weight: float = 0.1, inlier_m: float = 0.015,
-                    angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0), start_points: int = 600,
-                    extra_starts=()) -> IcpResult:
-    """Rigid motion of a moving part from its points before (``src``) and after (``dst``) a pull.
-
-    Multi-start ICP anchored at the gripper contact (``contact_before`` ↦ ``contact_after``, both
-    observed by the robot): starts rotate about each principal axis of ``src`` by the given angles
-    (both signs), or by ``extra_starts`` (rotations (3, 3), e.g. the network's estimate), and translate
-    the contact onto its after position. The start with the most inliers (then the lowest residual) on
-    ``start_points`` evenly spaced source points wins and is refined on all of them; partial overlap
-    (a drawer's tray appearing after opening) does not bias it the way a centroid start does.
-    """
+def motion_starts(src: np.ndarray, contact_before, contact_after, angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0),
+                  extra_starts=()) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Start motions (R, t) for fitting a pulled part: identity, ``extra_starts``, and rotations about
+    each principal axis of ``src`` by ``angles_deg`` (both signs); each translated so the contact
+    lands on its after position."""
     from scipy.spatial.transform import Rotation
 
-    src = np.asarray(src, dtype=np.float64)
     c0, c1 = np.asarray(contact_before, dtype=np.float64), np.asarray(contact_after, dtype=np.float64)
     _, _, vt = np.linalg.svd(src - src.mean(axis=0), full_matrices=False)
-    starts = [np.eye(3), *[np.asarray(r, dtype=np.float64) for r in extra_starts]]
+    rots = [np.eye(3), *[np.asarray(r, dtype=np.float64) for r in extra_starts]]
     for axis in vt:
         for a in angles_deg[1:]:
             for sign in (-1.0, 1.0):
-                starts.append(Rotation.from_rotvec(axis * sign * np.deg2rad(a)).as_matrix())
-    anchor = (c0, c1, anchor_weight)
+                rots.append(Rotation.from_rotvec(axis * sign * np.deg2rad(a)).as_matrix())
+    return [(r, c1 - r @ c0) for r in rots]
+
+
+def rotation_angle(r: np.ndarray) -> float:
+    """Angle (rad) of a rotation matrix."""
+    return float(np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def fit_part_motion(src: np.ndarray, dst: np.ndarray, contact_before, contact_after,
+                    anchor_weight: float = 0.1, inlier_m: float = 0.015,
+                    angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0), start_points: int = 600,
+                    extra_starts=(), refine_points: int = 4000, tie_inliers: float = 0.03) -> IcpResult:
+    """Rigid motion of a moving part from its points before (``src``) and after (``dst``) a pull.
+
+    Multi-start ICP anchored at the gripper contact (``contact_before`` ↦ ``contact_after``, both
+    observed by the robot) from :func:`motion_starts`. Each start is run on ``start_points`` evenly
+    spaced source points; among the fits within ``tie_inliers`` of the most inliers, the one that
+    rotates least wins (a flat, symmetric front — a sliding panel — fits as well flipped by 180°; a
+    pull turns a part far less) and is refined on ``refine_points`` of them (evenly spaced; all when
+    fewer). Partial overlap (a drawer's tray appearing after opening) does not bias it the way a
+    centroid start does.
+    """
+    from scipy.spatial import cKDTree
+
+    src = np.asarray(src, dtype=np.float64)
+    tree = cKDTree(np.asarray(dst, dtype=np.float64))
+    anchor = (np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64), anchor_weight)
     coarse = src[np.linspace(0, len(src) - 1, min(len(src), start_points)).astype(int)]
-    best = None
-    for r0 in starts:
-        fit = icp(coarse, dst, r0, c1 - r0 @ c0, iterations=25, inlier_m=inlier_m, anchor=anchor)
-        if best is None or (fit.inlier_ratio, -fit.rmse_m) > (best.inlier_ratio, -best.rmse_m):
-            best = fit
-    return icp(src, dst, best.rotation, best.translation, iterations=100, inlier_m=inlier_m, anchor=anchor)
+    fits = [icp(coarse, dst, r0, t0, iterations=25, inlier_m=inlier_m, anchor=anchor, tree=tree)
+            for r0, t0 in motion_starts(src, contact_before, contact_after, angles_deg, extra_starts)]
+    top = max(f.inlier_ratio for f in fits)
+    best = min((f for f in fits if f.inlier_ratio >= top - tie_inliers), key=lambda f: rotation_angle(f.rotation))
+    fine = src[np.linspace(0, len(src) - 1, min(len(src), refine_points)).astype(int)]
+    return icp(fine, dst, best.rotation, best.translation, iterations=100, inlier_m=inlier_m, anchor=anchor,
+               tree=tree)
 
 
 @dataclass(frozen=True)

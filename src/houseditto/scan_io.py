@@ -1,4 +1,5 @@
-"""Reading and writing scans a user brings: PLY (ascii / binary little-endian), NPZ; metres.
+"""Reading and writing scans a user brings: PLY (ascii / binary little-endian), PCD (ascii / binary),
+NPZ; metres.
 
 A real scan may come with y up (phones, many SLAM tools): ``up="y"`` rotates it into the z-up world
 frame (x, y, z) ↦ (x, −z, y). Colours are returned in [0, 1]; a scan without colour gets grey.
@@ -74,6 +75,83 @@ def read_ply(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
     return xyz, rgb
 
 
+_PCD_TYPES = {("F", 4): "f4", ("F", 8): "f8", ("U", 1): "u1", ("U", 2): "u2", ("U", 4): "u4", ("I", 1): "i1",
+              ("I", 2): "i2", ("I", 4): "i4"}
+
+
+def read_pcd(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """(N, 3) float64 xyz and (N, 3) float32 rgb in [0, 1] (or None) of a PCD (ascii or binary;
+    colour as the packed ``rgb``/``rgba`` field of PCL)."""
+    path = Path(path)
+    data = path.read_bytes()
+    head: dict[str, list[str]] = {}
+    pos = 0
+    while "DATA" not in head:
+        nl = data.find(b"\n", pos)
+        if nl < 0:
+            raise InputFileError(path, "not a PCD file (no DATA line)")
+        line = data[pos:nl].decode("ascii", "replace").strip()
+        pos = nl + 1
+        if line and not line.startswith("#"):
+            key, *vals = line.split()
+            head[key.upper()] = vals
+    try:
+        names, sizes, kinds = head["FIELDS"], [int(v) for v in head["SIZE"]], head["TYPE"]
+        counts = [int(v) for v in head.get("COUNT", ["1"] * len(names))]
+        n = int(head["POINTS"][0])
+        dtype = np.dtype([(name, "<" + _PCD_TYPES[(t, sz)], (c,) if c > 1 else ())
+                          for name, sz, t, c in zip(names, sizes, kinds, counts)])
+    except (KeyError, ValueError, IndexError):
+        raise InputFileError(path, "malformed PCD header (FIELDS/SIZE/TYPE/POINTS)") from None
+    if not {"x", "y", "z"} <= set(names):
+        raise InputFileError(path, "the PCD has no x, y, z fields")
+    mode = head["DATA"][0].lower()
+    if mode == "ascii":
+        if any(c != 1 for c in counts):
+            raise InputFileError(path, "ascii PCD fields with COUNT > 1 are not supported")
+        rows = [r.split() for r in data[pos:].decode("ascii", "replace").split("\n") if r.strip()][:n]
+        try:
+            table = np.array(rows, dtype=np.float64)
+        except ValueError:
+            raise InputFileError(path, "malformed ascii PCD rows") from None
+        arr = np.zeros(len(table), dtype=dtype)
+        for i, name in enumerate(names):
+            arr[name] = table[:, i]  # a packed float colour keeps its bits: float64 → float32 is exact
+    elif mode == "binary":
+        if len(data) - pos < n * dtype.itemsize:
+            raise InputFileError(path, f"truncated: expected {n} points")
+        arr = np.frombuffer(data[pos:pos + n * dtype.itemsize], dtype=dtype)
+    else:
+        raise InputFileError(path, f"unsupported PCD DATA {mode!r} (ascii or binary)")
+    xyz = np.stack([arr["x"], arr["y"], arr["z"]], 1).astype(np.float64)
+    rgb = None
+    for key in ("rgb", "rgba"):
+        if key in names:
+            packed = np.ascontiguousarray(arr[key]).astype(np.float32 if dtype[key].kind == "f" else np.uint32)
+            packed = packed.view(np.uint32)
+            rgb = np.stack([(packed >> 16) & 255, (packed >> 8) & 255, packed & 255], 1).astype(np.float32) / 255.0
+    return xyz, rgb
+
+
+def read_cloud_file(path: str | Path, up: str = "z") -> PointCloud:
+    """A cloud from ``.ply``, ``.pcd`` or ``.npz`` (houseditto), z-up world frame, validated."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(path, "no such file")
+    if path.suffix == ".npz":
+        c = PointCloud.load(path)
+        return PointCloud(to_z_up(c.xyz, up), c.rgb, c.truth, c.meta)
+    if path.suffix not in (".ply", ".pcd"):
+        raise InputFileError(path, f"unsupported cloud format {path.suffix!r} (use .ply, .pcd or .npz)")
+    xyz, rgb = read_ply(path) if path.suffix == ".ply" else read_pcd(path)
+    if len(xyz) == 0:
+        raise InputFileError(path, "the cloud has no points")
+    if not np.isfinite(xyz).all():
+        raise InputFileError(path, "the cloud holds NaN or infinite coordinates")
+    rgb = np.full_like(xyz, 0.5, dtype=np.float32) if rgb is None else rgb
+    return PointCloud(to_z_up(xyz, up), rgb, None, {"source": str(path)})
+
+
 def write_ply(path: str | Path, xyz: np.ndarray, rgb: np.ndarray | None = None) -> None:
     """Binary little-endian PLY with float xyz and uchar rgb (atomic)."""
     xyz = np.asarray(xyz, dtype=np.float32)
@@ -99,19 +177,6 @@ def to_z_up(xyz: np.ndarray, up: str) -> np.ndarray:
 
 
 def load_scan(path: str | Path, up: str = "z") -> ScenePointCloud:
-    """A scene cloud from ``.npz`` (houseditto) or ``.ply``, in the z-up world frame."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputFileError(path, "no such file")
-    if path.suffix == ".npz":
-        c = PointCloud.load(path)
-        return ScenePointCloud(to_z_up(c.xyz, up), c.rgb, c.truth, c.meta)
-    if path.suffix == ".ply":
-        xyz, rgb = read_ply(path)
-        if len(xyz) == 0:
-            raise InputFileError(path, "the scan has no points")
-        if not np.isfinite(xyz).all():
-            raise InputFileError(path, "the scan holds NaN or infinite coordinates")
-        rgb = np.full_like(xyz, 0.5, dtype=np.float32) if rgb is None else rgb
-        return ScenePointCloud(to_z_up(xyz, up), rgb, None, {"source": str(path)})
-    raise InputFileError(path, f"unsupported scan format {path.suffix!r} (use .npz or .ply)")
+    """A scene cloud from ``.npz`` (houseditto), ``.ply`` or ``.pcd``, in the z-up world frame."""
+    c = read_cloud_file(path, up)
+    return ScenePointCloud(c.xyz, c.rgb, c.truth, c.meta)

@@ -106,7 +106,7 @@ class ArticulatedModel:
         return "\n".join(out) + "\n"
 
 
-def _fmt(v) -> str:
+def format_floats(v) -> str:
     return " ".join(f"{float(x):.6g}" for x in v)
 
 
@@ -118,12 +118,12 @@ def _link_xml(lk: Link) -> str:
     ixx, iyy, izz = (m / 12.0 * (size[1] ** 2 + size[2] ** 2), m / 12.0 * (size[0] ** 2 + size[2] ** 2),
                      m / 12.0 * (size[0] ** 2 + size[1] ** 2))
     parts = [f"  <link name={quoteattr(lk.name)}>",
-             f'    <inertial><origin xyz="{_fmt(centre)}"/><mass value="{m:.6g}"/>'
+             f'    <inertial><origin xyz="{format_floats(centre)}"/><mass value="{m:.6g}"/>'
              f'<inertia ixx="{ixx:.6g}" iyy="{iyy:.6g}" izz="{izz:.6g}" ixy="0" ixz="0" iyz="0"/></inertial>']
     for b in lk.boxes:
-        geom = f'<origin xyz="{_fmt(b.centre)}"/><geometry><box size="{_fmt(b.size)}"/></geometry>'
-        parts.append(f'    <visual>{geom}<material name="c{_fmt(b.rgba).replace(" ", "_")}">'
-                     f'<color rgba="{_fmt(b.rgba)}"/></material></visual>')
+        geom = f'<origin xyz="{format_floats(b.centre)}"/><geometry><box size="{format_floats(b.size)}"/></geometry>'
+        parts.append(f'    <visual>{geom}<material name="c{format_floats(b.rgba).replace(" ", "_")}">'
+                     f'<color rgba="{format_floats(b.rgba)}"/></material></visual>')
         parts.append(f"    <collision>{geom}</collision>")
     parts.append("  </link>")
     return "\n".join(parts)
@@ -132,9 +132,9 @@ def _link_xml(lk: Link) -> str:
 def _joint_xml(j: Joint) -> str:
     s = (f"  <joint name={quoteattr(j.name)} type={quoteattr(j.joint_type)}>"
          f"<parent link={quoteattr(j.parent)}/><child link={quoteattr(j.child)}/>"
-         f'<origin xyz="{_fmt(j.origin)}"/>')
+         f'<origin xyz="{format_floats(j.origin)}"/>')
     if j.movable:
-        s += (f'<axis xyz="{_fmt(j.axis)}"/>'
+        s += (f'<axis xyz="{format_floats(j.axis)}"/>'
               f'<limit lower="{j.lower:.6g}" upper="{j.upper:.6g}" effort="100" velocity="3"/>'
               '<dynamics damping="0.5" friction="0.0"/>')
     return s + "</joint>"

@@ -56,6 +56,9 @@ def dataset_seeds(root: str | Path) -> list[int]:
     return [int(s.split("_")[1]) for s in read_manifest(root)["shards"]]
 
 
+AFFORDANCE_LABELS = ("tried", "tried-static", "annotation")
+
+
 class AffordanceBlocks:
     """Blocks of a scene scan around tried points, for point-wise affordance training.
 
@@ -70,8 +73,8 @@ class AffordanceBlocks:
         self.roots = [Path(r) for r in ([roots] if isinstance(roots, str | Path) else roots)]
         self.n_points, self.block_m, self.per_scene = n_points, block_m, blocks_per_scene
         self.augment, self.seed, self.epoch = augment, seed, 0
-        if label not in ("tried", "annotation"):
-            raise ValueError(f"label must be 'tried' or 'annotation', got {label!r}")
+        if label not in AFFORDANCE_LABELS:
+            raise ValueError(f"label must be one of {AFFORDANCE_LABELS}, got {label!r}")
         self.label = label
         self.scenes = []
         for root in self.roots:
@@ -107,6 +110,8 @@ class AffordanceBlocks:
     def _labels(self, sc) -> np.ndarray:
         if self.label == "tried":
             return sc["labels"]
+        if self.label == "tried-static":
+            return sc.setdefault("tried-static", tried_static_labels(sc["labels"], sc["part"]))
         return sc.setdefault("annotation", annotation_labels(sc["xyz"], sc["part"]))
 
     def _augment_xyz(self, xyz, rng) -> np.ndarray:
@@ -116,6 +121,19 @@ class AffordanceBlocks:
         if a.jitter_m > 0:
             xyz = xyz + np.clip(rng.normal(0, a.jitter_m, xyz.shape), -3 * a.jitter_m, 3 * a.jitter_m)
         return xyz.astype(np.float32)
+
+
+def tried_static_labels(tried: np.ndarray, part_index: np.ndarray) -> np.ndarray:
+    """The pull outcomes, plus every untried point of a static body as a known negative.
+
+    The gripper links to the body it touches, so a pull on static geometry (walls, carcasses, counters)
+    never moves a part: its outcome is known without simulating it. Points on movable parts keep
+    only their tried outcomes — whether a pull there opens the part (handle side or hinge side) is
+    what the robot learns by trying.
+    """
+    out = tried.copy()
+    out[(out < 0) & (part_index < 0)] = 0
+    return out
 
 
 def annotation_labels(xyz: np.ndarray, part_index: np.ndarray) -> np.ndarray:

@@ -172,11 +172,11 @@ def _articulation_samples(world, gripper, start, scan, idx, normals, outcome, la
         world.restore_state(start)
         point, normal = scan.xyz[idx[i]].astype(np.float64), normals[i]
         direction = pull_directions(normal)[cfg.directions[k]]
-        s = _interaction_sample(world, gripper, p, point, normal, direction, cfg.pull_m, cfg, "explore", rng)
+        s = interaction_sample(world, gripper, p, point, normal, direction, cfg.pull_m, cfg, "explore", rng)
         if s is None:
             continue
         samples.append(s)
-        refine = _refinement(world, gripper, p, s, cfg, rng)
+        refine = refinement_sample(world, gripper, p, s, cfg, rng)
         if refine is not None:
             samples.append(refine)
     world.restore_state(start)
@@ -187,7 +187,7 @@ def _past(delta, joint, cfg) -> bool:
     return abs(delta) > (cfg.prismatic_m if joint.is_prismatic else np.deg2rad(cfg.revolute_deg))
 
 
-def _interaction_sample(world, gripper, part, point, normal, direction, distance, cfg, kind, rng) -> dict | None:
+def interaction_sample(world, gripper, part, point, normal, direction, distance, cfg, kind, rng) -> dict | None:
     """Observe, pull, observe; the articulation sample (clouds centred on the hotspot) or None."""
     q0 = world.joint_positions()
     before = observe_object(world, point, normal, cfg.observe)
@@ -223,7 +223,7 @@ def _subsample(n: int, m: int, rng) -> np.ndarray:
     return np.sort(rng.choice(n, m, replace=False)) if n > m else np.arange(n)
 
 
-def _refinement(world, gripper, part, explore: dict, cfg, rng) -> dict | None:
+def refinement_sample(world, gripper, part, explore: dict, cfg, rng) -> dict | None:
     """From the state the exploration left, grasp the mobile point farthest from the true axis and
     pull along the motion direction (or against it, closing the part) by a random amount."""
     joint = world.joints[part]
@@ -244,7 +244,7 @@ def _refinement(world, gripper, part, explore: dict, cfg, rng) -> dict | None:
         direction = -direction
     normal = unit(explore["normal"]) if joint.is_prismatic else _outward(point, joint, explore)
     distance = float(rng.uniform(*cfg.refine_m))
-    return _interaction_sample(world, gripper, part, point, normal, unit(direction), distance, cfg, "refine", rng)
+    return interaction_sample(world, gripper, part, point, normal, unit(direction), distance, cfg, "refine", rng)
 
 
 def _outward(point, joint, explore) -> np.ndarray:

@@ -6,9 +6,13 @@ joint type by mean probability, axis by the median of sign-aligned unit vectors,
 of the points' predicted feet on the axis, state by the median.
 
 Geometric stage (:func:`refine_with_geometry`): contact-anchored multi-start ICP
-(:func:`houseditto.geometry.fit_part_motion`) of the predicted mobile points, seeded also by the
-network's motion; its screw replaces the network's joint when the fit is good — inlier ratio ≥
-``min_inliers`` and residual ≤ ``max_rmse_m`` — and the result records which one won.
+(:func:`houseditto.geometry.fit_part_motion`, seeded also by the network's motion) of two point
+sets — the points the network calls mobile, and the points that changed between the clouds (no
+counterpart within ``change_m``). The better fit (inliers, then residual) replaces the network's
+joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤ ``max_rmse_m`` — its motion
+re-segments both clouds (a point is mobile when the motion explains it better than staying put),
+and the result records which stage won. :func:`geometric_only` is the change-detection fit alone:
+the classical baseline.
 """
 
 from __future__ import annotations
@@ -23,10 +27,18 @@ from houseditto.types import JointEstimate
 
 @dataclass(frozen=True)
 class GeometryConfig:
+    """Fit acceptance (``min_inliers``, ``max_rmse_m``), change detection (``change_m``, ``reach_m``
+    from the contact), motion re-segmentation ``margin_m``; metres, degrees."""
+
     min_inliers: float = 0.7
     max_rmse_m: float = 0.008
     revolute_min_deg: float = 2.0
     min_points: int = 30
+    change_m: float = 0.02
+    reach_m: float = 0.8
+    margin_m: float = 0.005
+    inlier_m: float = 0.015
+    link_m: float = 0.025
 
 
 def consensus(xyz_before: np.ndarray, xyz_after: np.ndarray, out: dict, variant: str = "full") -> JointEstimate:
@@ -77,50 +89,164 @@ def _motion_of(est: JointEstimate) -> tuple[np.ndarray, np.ndarray]:
     return r, est.pivot - r @ est.pivot
 
 
-def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
-                         contact_after, cfg: GeometryConfig = GeometryConfig()) -> JointEstimate:
-    """Fit the predicted mobile points' motion; keep the screw when the fit is good (see module doc)."""
-    from houseditto.geometry import fit_part_motion, screw_from_motion
+def changed_points(b: np.ndarray, a: np.ndarray, c0, c1, cfg: GeometryConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Points (within ``reach_m`` of the contact) with no counterpart within ``change_m`` in the other
+    cloud: what moved, seen without a network."""
+    from scipy.spatial import cKDTree
 
-    src, dst = xyz_before[est.mobile_before], xyz_after[est.mobile_after]
-    if len(src) < cfg.min_points or len(dst) < cfg.min_points:
-        return est
-    r0, _ = _motion_of(est)
-    fit = fit_part_motion(src, dst, contact_before, contact_after, extra_starts=[r0])
-    screw = screw_from_motion(fit.rotation, fit.translation, src.mean(axis=0), np.deg2rad(cfg.revolute_min_deg))
-    good = fit.inlier_ratio >= cfg.min_inliers and fit.rmse_m <= cfg.max_rmse_m
-    if not good:
-        return replace(est, fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
-    return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
-                   source="geometry", fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
+    def side(src, dst, contact):
+        out = np.zeros(len(src), bool)
+        near = np.flatnonzero(np.linalg.norm(src - contact, axis=1) < cfg.reach_m)
+        out[near] = cKDTree(dst).query(src[near], distance_upper_bound=cfg.change_m)[0] > cfg.change_m
+        return out
+
+    return side(b, a, c0), side(a, b, c1)
 
 
-def geometric_only(xyz_before, xyz_after, contact_before, contact_after, change_m: float = 0.02,
-                   reach_m: float = 0.8) -> JointEstimate:
-    """The classical baseline, no network: change detection, then the fitted motion re-segments.
+def contact_component(xyz: np.ndarray, mask: np.ndarray, contact, link_m: float) -> np.ndarray:
+    """The part of ``mask`` connected (through masked points ≤ ``link_m`` apart) to the masked point
+    nearest ``contact`` — the part the gripper held is one piece; occlusion artefacts elsewhere are not."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
 
-    Mobile candidates are the points (within ``reach_m`` of the contact) with no counterpart within
-    ``change_m`` in the other cloud; their anchored rigid fit is read as a screw, and each point is
-    finally called mobile when the fitted motion explains it better than staying put.
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return mask
+    pts = xyz[idx]
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(link_m, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(idx), len(idx)))
+    _, labels = connected_components(graph, directed=False)
+    seed = tree.query(contact)[1]
+    out = np.zeros_like(mask)
+    out[idx[labels == labels[seed]]] = True
+    return out
+
+
+def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarray, c0, c1,
+                        cfg: GeometryConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
+    the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` of the
+    contact, and connected to the contact (:func:`contact_component`)."""
+    from scipy.spatial import cKDTree
+
+    def side(src, dst, moved, contact):
+        mob = np.zeros(len(src), bool)
+        near = np.flatnonzero(np.linalg.norm(src - contact, axis=1) < cfg.reach_m)
+        tree, bound = cKDTree(dst), 4 * cfg.inlier_m  # farther than this: neither explains the point
+        d_moved = tree.query(moved[near], distance_upper_bound=bound)[0]
+        d_still = tree.query(src[near], distance_upper_bound=bound)[0]
+        mob[near] = (d_moved < bound) & (d_moved + cfg.margin_m < d_still)
+        return contact_component(src, mob, contact, cfg.link_m)
+
+    return side(b, a, b @ r.T + t, c0), side(a, b, (a - t) @ r, c1)
+
+
+def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, n: int = 3000):
+    """``score(R, t)``: the fraction of (up to ``n`` evenly spaced) before points within ``reach_m``
+    of the contact that the motion carries onto the after cloud (within ``inlier_m``) *and* that
+    staying put explains worse — how much of the scene the motion accounts for as a moving part."""
+    from scipy.spatial import cKDTree
+
+    near = b[np.linalg.norm(b - c0, axis=1) < cfg.reach_m]
+    pts = near[np.linspace(0, len(near) - 1, min(len(near), n)).astype(int)] if len(near) else near
+    tree = cKDTree(a)
+    d_still = tree.query(pts, distance_upper_bound=4 * cfg.inlier_m)[0]
+
+    def score(r, t) -> float:
+        if len(pts) == 0:
+            return 0.0
+        d = tree.query(pts @ r.T + t, distance_upper_bound=4 * cfg.inlier_m)[0]
+        return float(np.mean((d < cfg.inlier_m) & (d + cfg.margin_m < d_still)))
+
+    return score
+
+
+def _good(fit, cfg: GeometryConfig) -> bool:
+    return fit.inlier_ratio >= cfg.min_inliers and fit.rmse_m <= cfg.max_rmse_m
+
+
+def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_starts=()):
+    """Motion of the moving part from noisy candidate point sets, then refined on its own points.
+
+    Candidate motions: the starts of :func:`~houseditto.geometry.motion_starts` and their coarse
+    anchored ICP onto each candidate set (before mask → after mask); the one that explains most of
+    the scene (:func:`explained_fraction`; near-ties go to the smaller rotation) re-segments both
+    clouds (:func:`motion_segmentation`), and ICP of the mobile before points onto the mobile after
+    points refines it (twice, re-segmenting in between). Returns (fit, mobile_before, mobile_after),
+    or None without a usable candidate set.
     """
     from scipy.spatial import cKDTree
 
-    from houseditto.geometry import fit_part_motion, screw_from_motion
+    from houseditto.geometry import icp, motion_starts, rotation_angle
+
+    score = explained_fraction(b, a, c0, cfg)
+    anchor = (c0, c1, 0.1)
+    motions = []
+    for mb, ma in candidate_sets:
+        if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
+            continue
+        src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 600)).astype(int)]
+        tree = cKDTree(a[ma])
+        for r0, t0 in motion_starts(src, c0, c1, extra_starts=extra_starts):
+            f = icp(src, a[ma], r0, t0, iterations=25, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
+            motions += [(r0, t0), (f.rotation, f.translation)]
+    if not motions:
+        return None
+    scores = [score(r, t) for r, t in motions]
+    top = max(scores)
+    r, t = min((m for m, s in zip(motions, scores) if s >= top - 0.02), key=lambda m: rotation_angle(m[0]))
+    fit = None
+    for _ in range(2):
+        mob_b, mob_a = motion_segmentation(b, a, r, t, c0, c1, cfg)
+        if mob_b.sum() < cfg.min_points or mob_a.sum() < cfg.min_points:
+            break
+        src = b[mob_b][np.linspace(0, mob_b.sum() - 1, min(int(mob_b.sum()), 4000)).astype(int)]
+        fit = icp(src, a[mob_a], r, t, iterations=60, inlier_m=cfg.inlier_m, anchor=anchor)
+        r, t = fit.rotation, fit.translation
+    if fit is None:
+        return None
+    return fit, *motion_segmentation(b, a, r, t, c0, c1, cfg)
+
+
+def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
+                         contact_after, cfg: GeometryConfig = GeometryConfig()) -> JointEstimate:
+    """The geometric stage (module docstring) seeded by the network's mask and motion."""
+    from houseditto.geometry import screw_from_motion
 
     b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
     c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
-    tree_a, tree_b = cKDTree(a), cKDTree(b)
-    cand_b = (tree_a.query(b)[0] > change_m) & (np.linalg.norm(b - c0, axis=1) < reach_m)
-    cand_a = (tree_b.query(a)[0] > change_m) & (np.linalg.norm(a - c1, axis=1) < reach_m)
-    if cand_b.sum() < 10 or cand_a.sum() < 10:
+    r0, _ = _motion_of(est)
+    sets = [(est.mobile_before, est.mobile_after), changed_points(b, a, c0, c1, cfg)]
+    found = fit_moving_part(b, a, c0, c1, sets, cfg, extra_starts=[r0])
+    if found is None:
+        return est
+    fit, mob_b, mob_a = found
+    if not _good(fit, cfg):
+        return replace(est, fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
+    centre = b[mob_b].mean(axis=0) if mob_b.any() else c0
+    screw = screw_from_motion(fit.rotation, fit.translation, centre, np.deg2rad(cfg.revolute_min_deg))
+    return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
+                   mobile_before=mob_b, mobile_after=mob_a, source="geometry", fit_rmse_m=fit.rmse_m,
+                   fit_inlier_ratio=fit.inlier_ratio)
+
+
+def geometric_only(xyz_before, xyz_after, contact_before, contact_after,
+                   cfg: GeometryConfig = GeometryConfig()) -> JointEstimate:
+    """The classical baseline, no network: change detection, then :func:`fit_moving_part` on the
+    changed points alone, and the screw of that motion."""
+    from houseditto.geometry import screw_from_motion
+
+    b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
+    c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
+    cand_b, cand_a = changed_points(b, a, c0, c1, cfg)
+    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a)], cfg)
+    if found is None:
         return JointEstimate(PRISMATIC, unit(c1 - c0 + 1e-9), c0, float(np.linalg.norm(c1 - c0)), cand_b, cand_a,
                              "geometry", 0.0)
-    fit = fit_part_motion(b[cand_b], a[cand_a], c0, c1)
-    moved_b = b @ fit.rotation.T + fit.translation
-    mob_b = (tree_a.query(moved_b)[0] + 0.005 < tree_a.query(b)[0]) & (np.linalg.norm(b - c0, axis=1) < reach_m)
-    r_inv = fit.rotation.T
-    back_a = (a - fit.translation) @ r_inv.T
-    mob_a = (tree_b.query(back_a)[0] + 0.005 < tree_b.query(a)[0]) & (np.linalg.norm(a - c1, axis=1) < reach_m)
-    s = screw_from_motion(fit.rotation, fit.translation, b[mob_b].mean(axis=0) if mob_b.any() else c0)
+    fit, mob_b, mob_a = found
+    s = screw_from_motion(fit.rotation, fit.translation, b[mob_b].mean(axis=0) if mob_b.any() else c0,
+                          np.deg2rad(cfg.revolute_min_deg))
     return JointEstimate(s.joint_type, s.axis, s.pivot, abs(s.state), mob_b, mob_a, "geometry", 1.0,
                          fit.rmse_m, fit.inlier_ratio)

@@ -25,6 +25,8 @@ from houseditto.train.loop import RunConfig
 class AffordanceTrainConfig(RunConfig):
     out: str = "runs/affordance"
     label: str = "tried"
+    init: str = ""
+    """Start from these weights (a checkpoint or shipped weights) instead of random; ignored on resume."""
     n_points: int = 2048
     block_m: float = 1.5
     blocks_per_scene: int = 16
@@ -128,6 +130,10 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
     config = json.loads(json.dumps(asdict(cfg)))
     history, start_epoch = resume(out, model, opt, sched)
+    if cfg.init and start_epoch == 0:
+        from houseditto.train.checkpoint import load_weights
+
+        model.load_state_dict(load_weights(cfg.init)["model"])
     t0 = time.time()
     for epoch in range(start_epoch, cfg.epochs):
         train_ds.set_epoch(epoch)

@@ -1,8 +1,10 @@
 """``houseditto train articulation --variant {full,no-heatmap,screwnet}``: CPU-first training.
 
-Per epoch: a pass over the articulation samples (augmented), then validation on held-out samples:
-the network alone and network + geometric stage (:mod:`houseditto.eval.metrics`: IoU, axis errors,
-revolute position error at the part, state errors, type accuracy). Checkpoints ``last.pt`` every
+Per epoch: a pass over the articulation samples (augmented), then validation of the network alone
+on held-out samples (:mod:`houseditto.eval.metrics`: IoU, axis errors, revolute position error at
+the part, state errors, type accuracy). The stored samples are subsampled to 4096 points, too sparse
+for the geometric stage's 1.5 cm inlier test; the geometric stage is evaluated on full-resolution
+held-out interactions by ``benchmarks/articulation_eval.py``. Checkpoints ``last.pt`` every
 epoch and ``best.pt`` on the best validation IoU; rerunning with the same ``--out`` resumes.
 """
 
@@ -36,14 +38,13 @@ def collate(items: list[dict]) -> dict:
     return out
 
 
-def validate(model, dataset, n: int, with_geometry: bool) -> dict:
-    """Summaries (network alone; network + geometry) over the first ``n`` samples of ``dataset``."""
+def validate(model, dataset, n: int) -> dict:
+    """Summary of the network alone over the first ``n`` samples of ``dataset`` (keys ``net_*``)."""
     from houseditto.eval.metrics import joint_errors, summarise
     from houseditto.pipeline.articulation import ArticulationEstimator
 
     est_net = ArticulationEstimator(model, dataset.n_points, geometry=None)
-    est_geo = ArticulationEstimator(model, dataset.n_points)
-    rows_net, rows_geo = [], []
+    rows_net = []
     for i in range(min(n, len(dataset))):
         s = dataset[i]
         b, a = s["before"].numpy(), s["after"].numpy()
@@ -54,13 +55,7 @@ def validate(model, dataset, n: int, with_geometry: bool) -> dict:
                  if s["before_mobile"].sum() > 0 else np.zeros(3),
                  s["before_mobile"].numpy() > 0.5, s["after_mobile"].numpy() > 0.5)
         rows_net.append(joint_errors(est_net.estimate(*args), *truth))
-        if with_geometry:
-            rows_geo.append(joint_errors(est_geo.estimate(*args), *truth))
-    out = {f"net_{k}": v for k, v in summarise(rows_net).items()}
-    if with_geometry:
-        out.update({f"geo_{k}": v for k, v in summarise(rows_geo).items()})
-        out["geo_won"] = float(np.mean([r["source"] == "geometry" for r in rows_geo]))
-    return out
+    return {f"net_{k}": v for k, v in summarise(rows_net).items()}
 
 
 def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> list[dict]:
@@ -96,13 +91,12 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
         train_loss = train_epoch(model, opt, loader, loss_fn, f"epoch {epoch + 1}/{cfg.epochs}", progress)
         sched.step()
         model.eval()
-        last = epoch + 1 == cfg.epochs or (cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes)
         metrics = {"epoch": epoch + 1, "train_loss": train_loss, "minutes": (time.time() - t0) / 60.0,
-                   **validate(model, val_ds, cfg.val_samples, with_geometry=bool(last))}
+                   **validate(model, val_ds, cfg.val_samples)}
         history.append(metrics)
         save_epoch(out, model, opt, sched, config, history, "articulation", "net_iou")
         log_epoch(metrics, progress)
-        if last:
+        if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:
             break
     return history
 

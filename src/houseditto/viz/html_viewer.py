@@ -50,14 +50,36 @@ class Arrow:
     label: str = ""
 
 
+@dataclass(frozen=True)
+class LayerJoint:
+    """A joint that moves a layer rigidly, driven by a slider: ``joint_type`` 'revolute' (rotation
+    about ``axis`` (3,) through ``pivot`` (3,) m, radians) or 'prismatic' (translation along ``axis``,
+    metres), between ``lower`` and ``upper``, starting at ``value``. World frame."""
+
+    name: str
+    joint_type: str
+    axis: tuple[float, float, float]
+    pivot: tuple[float, float, float]
+    lower: float
+    upper: float
+    value: float = 0.0
+
+    def to_payload(self) -> dict:
+        return {"name": self.name, "type": self.joint_type, "axis": [float(v) for v in self.axis],
+                "pivot": [float(v) for v in self.pivot], "lower": float(self.lower), "upper": float(self.upper),
+                "value": float(self.value)}
+
+
 @dataclass
 class CloudLayer:
-    """One named, toggleable point set: ``xyz`` (N, 3) metres, world frame z-up; ``rgb`` (N, 3) in [0, 1]."""
+    """One named, toggleable point set: ``xyz`` (N, 3) metres, world frame z-up; ``rgb`` (N, 3) in [0, 1];
+    ``joint``: optional, moves the layer with a slider."""
 
     name: str
     xyz: np.ndarray
     rgb: np.ndarray
     visible: bool = True
+    joint: LayerJoint | None = None
 
 
 def _check_layer(i: int, layer: CloudLayer) -> tuple[np.ndarray, np.ndarray]:
@@ -203,8 +225,10 @@ def render_viewer_html(
     for layer, (xyz, rgb) in zip(layers, kept, strict=True):
         q = np.clip(np.rint((xyz - lo) / safe * _QMAX), 0, _QMAX).astype("<u2")
         c = np.clip(np.rint(rgb * 255.0), 0, 255).astype(np.uint8)
-        payload_layers.append({"name": str(layer.name), "n": len(xyz), "visible": bool(layer.visible),
-                               "q": _b64(q), "c": _b64(c)})
+        entry = {"name": str(layer.name), "n": len(xyz), "visible": bool(layer.visible), "q": _b64(q), "c": _b64(c)}
+        if layer.joint is not None:
+            entry["joint"] = layer.joint.to_payload()
+        payload_layers.append(entry)
     line_p: list[float] = []
     line_c: list[float] = []
     for origin, unit, length, color in checked_arrows:
@@ -228,6 +252,16 @@ def render_viewer_html(
         cnt = f"{k}" if k == n else f"{k} of {n}"
         rows.append(f'<label><input type="checkbox" data-layer="{i}"{chk}> {esc(str(layer.name))}'
                     f" ({cnt})</label>")
+    for i, layer in enumerate(layers):
+        j = layer.joint
+        if j is None:
+            continue
+        unit = "rad" if j.joint_type == "revolute" else "m"
+        rows.append(f'<label>{esc(j.name)} ({esc(j.joint_type)}, {j.lower:.2f}–{j.upper:.2f} {unit}) '
+                    f'<input type="range" data-joint="{i}" min="{j.lower:.6g}" max="{j.upper:.6g}" '
+                    f'step="{max((j.upper - j.lower) / 100.0, 1e-5):.6g}" value="{j.value:.6g}"></label>')
+    if any(layer.joint is not None for layer in layers):
+        rows.append('<div><button id="hd-animate" type="button">animate joints</button></div>')
     rows.append('<div>point size <input type="range" id="hd-size" min="1" max="10" step="0.5" value="2"> '
                 '<button id="hd-reset" type="button">reset view</button></div>')
     if info:

@@ -16,6 +16,7 @@
     return out;
   }
   var littleEndian = new Uint8Array(new Uint16Array([1]).buffer)[0] === 1;
+  var IDENTITY = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
 
   // Geometry is kept relative to the bbox centre so float32 keeps precision far from the origin.
   var ext = [0, 1, 2].map(function (i) { return data.scale[i] * QMAX; });
@@ -29,7 +30,8 @@
     if (!littleEndian) {
       for (var i = 0; i + 1 < qb.length; i += 2) { var t = qb[i]; qb[i] = qb[i + 1]; qb[i + 1] = t; }
     }
-    return { n: L.n, visible: !!L.visible, q: new Uint16Array(qb.buffer, 0, L.n * 3), c: b64bytes(L.c) };
+    return { n: L.n, visible: !!L.visible, q: new Uint16Array(qb.buffer, 0, L.n * 3), c: b64bytes(L.c),
+      joint: L.joint || null, value: 0, model: IDENTITY };
   });
   var lineP = new Float32Array(data.lines.p.length);
   for (var li = 0; li < lineP.length; li++) lineP[li] = data.lines.p[li] - center[li % 3];
@@ -51,6 +53,31 @@
   function cross(a, b) { return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]; }
   function dot(a, b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
   function norm(a) { var l = Math.sqrt(dot(a, a)) || 1; return [a[0] / l, a[1] / l, a[2] / l]; }
+  function mul4(a, b) {  // column-major a * b
+    var m = new Float32Array(16);
+    for (var c = 0; c < 4; c++) {
+      for (var r = 0; r < 4; r++) {
+        var s = 0;
+        for (var k = 0; k < 4; k++) s += a[k * 4 + r] * b[c * 4 + k];
+        m[c * 4 + r] = s;
+      }
+    }
+    return m;
+  }
+
+  // A part layer moves rigidly with its joint: rotation about the axis through the pivot
+  // (revolute, radians) or translation along the axis (prismatic, metres), in centred coordinates.
+  function jointMatrix(J, v) {
+    var u = norm(J.axis), p = sub(J.pivot, center);
+    if (J.type === "prismatic") return [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, u[0] * v, u[1] * v, u[2] * v, 1];
+    var c = Math.cos(v), s = Math.sin(v), t = 1 - c, x = u[0], y = u[1], z = u[2];
+    var R = [[t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+      [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+      [t * x * z - s * y, t * y * z + s * x, t * z * z + c]];
+    var tr = [0, 1, 2].map(function (i) { return p[i] - (R[i][0] * p[0] + R[i][1] * p[1] + R[i][2] * p[2]); });
+    return [R[0][0], R[1][0], R[2][0], 0, R[0][1], R[1][1], R[2][1], 0, R[0][2], R[1][2], R[2][2], 0,
+      tr[0], tr[1], tr[2], 1];
+  }
 
   function cameraFrame() {
     var cp = Math.cos(cam.pitch), t = cam.target;
@@ -69,15 +96,7 @@
     var fy = 1 / Math.tan(FOVY / 2), aspect = w / Math.max(h, 1);
     var proj = [fy / aspect, 0, 0, 0, 0, fy, 0, 0, 0, 0, (far + near) / (near - far), -1,
       0, 0, 2 * far * near / (near - far), 0];
-    var m = new Float32Array(16);
-    for (var c = 0; c < 4; c++) {
-      for (var r = 0; r < 4; r++) {
-        var s = 0;
-        for (var k = 0; k < 4; k++) s += proj[k * 4 + r] * view[c * 4 + k];
-        m[c * 4 + r] = s;
-      }
-    }
-    return m;
+    return mul4(proj, view);
   }
 
   // ---- WebGL1 renderer ----
@@ -129,7 +148,6 @@
         gl.clearColor(BG[0], BG[1], BG[2], 1);
         gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
         gl.useProgram(prog);
-        gl.uniformMatrix4fv(uMvp, false, mvp);
         gl.uniform1f(uSize, Math.min(ps, maxSize));
         gl.enable(gl.DEPTH_TEST);
         gl.uniform3fv(uOff, off);
@@ -137,6 +155,7 @@
         var drawn = 0;
         for (var i = 0; i < layers.length; i++) {
           if (!layers[i].visible || !bufs[i]) continue;
+          gl.uniformMatrix4fv(uMvp, false, mul4(mvp, layers[i].model));
           gl.bindBuffer(gl.ARRAY_BUFFER, bufs[i].q);
           gl.vertexAttribPointer(aPos, 3, gl.UNSIGNED_SHORT, true, 0, 0);
           gl.bindBuffer(gl.ARRAY_BUFFER, bufs[i].c);
@@ -146,6 +165,7 @@
         }
         if (lineBufs) {  // arrows are drawn on top of the cloud
           gl.disable(gl.DEPTH_TEST);
+          gl.uniformMatrix4fv(uMvp, false, mvp);
           gl.uniform3fv(uOff, [0, 0, 0]);
           gl.uniform3fv(uExt, [1, 1, 1]);
           gl.bindBuffer(gl.ARRAY_BUFFER, lineBufs.p);
@@ -173,7 +193,8 @@
     }
     return {
       kind: "canvas2d",
-      draw: function (m, w, h, ps) {
+      draw: function (mvp, w, h, ps) {
+        var m = mvp;
         if (w !== W || h !== H || !img) {
           img = ctx.createImageData(w, h);
           zbuf = new Float32Array(w * h);
@@ -192,6 +213,7 @@
           var L = layers[li];
           if (!L.visible) continue;
           drawn += L.n;
+          m = mul4(mvp, L.model);
           var q = L.q, c = L.c;
           for (var i = 0; i < L.n; i++) {
             var x = off[0] + q[3 * i] * sx, y = off[1] + q[3 * i + 1] * sy, z = off[2] + q[3 * i + 2] * sz;
@@ -217,6 +239,7 @@
           }
         }
         ctx.putImageData(img, 0, 0);
+        m = mvp;
         ctx.lineWidth = Math.max(1, window.devicePixelRatio || 1);
         for (var v = 0; v + 1 < nLineV; v += 2) {
           var a = project(m, lineP[3 * v], lineP[3 * v + 1], lineP[3 * v + 2]);
@@ -319,6 +342,39 @@
   }
   window.addEventListener("resize", requestDraw);
 
+  // ---- joints: one slider per part layer, and an animation of all of them ----
+  function setJoint(i, v) {
+    var L = layers[i];
+    L.value = v;
+    L.model = jointMatrix(L.joint, v);
+    body.dataset.jointValues = layers.map(function (K) { return K.joint ? K.value.toFixed(4) : ""; }).join(",");
+  }
+  var sliders = document.querySelectorAll("input[data-joint]");
+  for (var si = 0; si < sliders.length; si++) {
+    sliders[si].addEventListener("input", function (e) {
+      setJoint(parseInt(e.target.getAttribute("data-joint"), 10), parseFloat(e.target.value));
+      requestDraw();
+    });
+  }
+  var animate = document.getElementById("hd-animate"), timer = null, t0 = 0;
+  if (animate) {
+    animate.addEventListener("click", function () {
+      if (timer) { window.clearInterval(timer); timer = null; return; }
+      t0 = Date.now();
+      timer = window.setInterval(function () {
+        var f = 0.5 - 0.5 * Math.cos((Date.now() - t0) / 1000 * Math.PI);  // 0 → 1 → 0 every 2 s
+        for (var k = 0; k < sliders.length; k++) {
+          var i = parseInt(sliders[k].getAttribute("data-joint"), 10), J = layers[i].joint;
+          var v = J.lower + f * (J.upper - J.lower);
+          sliders[k].value = String(v);
+          setJoint(i, v);
+        }
+        requestDraw();
+      }, 40);
+    });
+  }
+
+  layers.forEach(function (L, i) { if (L.joint) setJoint(i, L.joint.value || 0); });
   resetView();
   updateCount();
   draw();

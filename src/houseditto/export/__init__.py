@@ -1,0 +1,1 @@
+"""Writers of the discovered scene: URDF."""

@@ -1,0 +1,254 @@
+"""The interaction loop: pull hotspots, keep what moved, refine each part's joint until it settles.
+
+For each hotspot, best score first (skipped when it lies on a part already found): observe, pull in
+the paper's directions (backward, left, right of the surface normal) until one moves; a pull
+*succeeds* when the robot sees it — the gripper contact travelled ≥ ``moved_m`` **and** the observed
+cloud changed (≥ ``changed_points`` points without a counterpart within ``changed_m``). A success
+is characterised (:func:`characterise`): the articulation estimate from the before/after clouds, then
+refinement rounds as in the paper — grasp the predicted-mobile point farthest from the estimated
+axis, pull along ``u × r`` (prismatic: along ``u``), observe, re-estimate — until the axis changes by
+< ``converge_deg`` and the pivot by < ``converge_m``, or ``refine_rounds`` is reached. A refinement
+pull that cannot move the contact ``limit_m`` means the part is at its limit (recorded).
+
+The final joint of a part is the estimate of the round whose geometric fit was accepted and saw
+the largest motion (largest motions give the best-conditioned screw); without an accepted fit, the
+last round's. The scene is reset to its scanned state after every hotspot (:class:`SimRobot`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, closest_point_on_line, unit
+from houseditto.pipeline.hotspots import NMSConfig
+from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord, near_segments
+from houseditto.sim.gripper import pull_directions
+from houseditto.types import JointEstimate
+
+
+@dataclass(frozen=True)
+class ExploreConfig:
+    """Interaction settings (metres, degrees)."""
+
+    nms: NMSConfig = field(default_factory=lambda: NMSConfig(max_hotspots=400))
+    directions: tuple[str, ...] = ("backward", "left", "right")
+    pull_m: float = 0.3
+    moved_m: float = 0.05
+    changed_m: float = 0.02
+    changed_points: int = 30
+    skip_near_part_m: float = 0.04
+    merge_overlap: float = 0.3
+    refine_rounds: int = 3
+    refine_pull_m: float = 0.2
+    converge_deg: float = 1.0
+    converge_m: float = 0.01
+    limit_m: float = 0.02
+    max_hotspots_tried: int = 0
+    """Stop after this many attempted hotspots (0: try them all)."""
+
+
+@dataclass
+class ExploreLog:
+    """Counts of what happened; ``attempts`` lists (hotspot index, success, direction or None)."""
+
+    tried: int = 0
+    succeeded: int = 0
+    skipped_on_part: int = 0
+    no_room: int = 0
+    merged: int = 0
+    pulls: int = 0
+    attempts: list = field(default_factory=list)
+
+    @property
+    def precision(self) -> float:
+        return self.succeeded / self.tried if self.tried else float("nan")
+
+    def to_dict(self) -> dict:
+        return {"hotspots_tried": self.tried, "hotspots_succeeded": self.succeeded,
+                "interaction_precision": self.precision, "skipped_on_found_part": self.skipped_on_part,
+                "no_room": self.no_room, "merged_into_found_part": self.merged, "pulls": self.pulls}
+
+
+def cloud_changed(before_xyz: np.ndarray, after_xyz: np.ndarray, cfg: ExploreConfig) -> bool:
+    from scipy.spatial import cKDTree
+
+    gone = cKDTree(after_xyz).query(before_xyz, distance_upper_bound=cfg.changed_m)[0] > cfg.changed_m
+    new = cKDTree(before_xyz).query(after_xyz, distance_upper_bound=cfg.changed_m)[0] > cfg.changed_m
+    return int(gone.sum()) + int(new.sum()) >= cfg.changed_points
+
+
+def orient_opening(est: JointEstimate, contact_before, contact_after) -> JointEstimate:
+    """Flip the axis so that the observed contact motion is a positive state (opening)."""
+    from dataclasses import replace
+
+    c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
+    motion = c1 - c0
+    if est.joint_type == PRISMATIC:
+        sign = np.sign(np.dot(est.axis, motion) + 1e-12)
+    else:
+        sign = np.sign(np.dot(np.cross(est.axis, c0 - est.pivot), motion) + 1e-12)
+    return replace(est, axis=est.axis * sign, state=abs(est.state))
+
+
+def interaction_record(est: JointEstimate, point, normal, direction, contact_before,
+                       contact_after) -> InteractionRecord:
+    return InteractionRecord(np.asarray(point, np.float64), np.asarray(normal, np.float64), np.asarray(direction),
+                             np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64),
+                             float(est.state), est.joint_type, est.axis, est.pivot, est.source)
+
+
+def _refinement_grasp(est: JointEstimate, after_xyz: np.ndarray, contact) -> tuple[int, np.ndarray] | None:
+    """(index into ``after_xyz``, pull direction) for the next round, or None without mobile points."""
+    mobile = np.flatnonzero(est.mobile_after)
+    if len(mobile) < 10:
+        return None
+    pts = after_xyz[mobile].astype(np.float64)
+    if est.joint_type == PRISMATIC:
+        i = int(np.argmin(np.linalg.norm(pts - contact, axis=1)))
+        return int(mobile[i]), est.axis
+    foot = est.pivot + np.outer((pts - est.pivot) @ est.axis, est.axis)
+    radius = np.linalg.norm(pts - foot, axis=1)
+    i = int(np.argsort(radius)[int(0.97 * (len(radius) - 1))])  # far, but not a stray point
+    return int(mobile[i]), unit(np.cross(est.axis, pts[i] - foot[i]))
+
+
+def _changed(a: JointEstimate, b: JointEstimate, centre, cfg: ExploreConfig) -> bool:
+    if a.joint_type != b.joint_type or np.rad2deg(axis_angle_error(a.axis, b.axis)) >= cfg.converge_deg:
+        return True
+    if a.joint_type == PRISMATIC:
+        return False
+    pa = closest_point_on_line(centre, a.pivot, a.axis)
+    pb = closest_point_on_line(centre, b.pivot, b.axis)
+    return float(np.linalg.norm(pa - pb)) >= cfg.converge_m
+
+
+def characterise(robot, estimator, point, normal, direction, before, after, obs, cfg: ExploreConfig,
+                 part_id: int) -> DiscoveredPart:
+    """Estimate and refine the joint of the part one successful pull moved (see module docstring)."""
+    from houseditto.geometry import estimate_normals
+
+    est = orient_opening(estimator.estimate(before.xyz, before.rgb, after.xyz, after.rgb, obs.contact_before,
+                                            obs.contact_after, point), obs.contact_before, obs.contact_after)
+    segment = before.xyz[est.mobile_before] if est.mobile_before.sum() >= 10 else before.xyz[
+        np.linalg.norm(before.xyz - obs.contact_before, axis=1) < 0.05]
+    rounds = [(est, obs)]
+    records = [interaction_record(est, point, normal, direction, obs.contact_before, obs.contact_after)]
+    at_limit = False
+    contact = obs.contact_after
+    for _ in range(cfg.refine_rounds):
+        grasp = _refinement_grasp(est, after.xyz, contact)
+        if grasp is None:
+            break
+        idx, pull_dir = grasp
+        p = after.xyz[idx].astype(np.float64)
+        n = estimate_normals(after.xyz, robot_eyes(after), at=np.array([idx]))[0]
+        before_r = robot.observe(p, n)
+        obs_r = robot.pull(p, n, pull_dir, cfg.refine_pull_m)
+        if not obs_r.grasped:
+            break
+        if obs_r.gripper_displacement_m < cfg.limit_m:
+            at_limit = True
+            break
+        after_r = robot.observe(p, n)
+        est_r = orient_opening(estimator.estimate(before_r.xyz, before_r.rgb, after_r.xyz, after_r.rgb,
+                                                  obs_r.contact_before, obs_r.contact_after, p),
+                               obs_r.contact_before, obs_r.contact_after)
+        records.append(interaction_record(est_r, p, n, pull_dir, obs_r.contact_before, obs_r.contact_after))
+        rounds.append((est_r, obs_r))
+        changed = _changed(est, est_r, segment.mean(axis=0), cfg)
+        est, after, contact = est_r, after_r, obs_r.contact_after
+        if obs_r.stalled and obs_r.path_length_m < 0.5 * cfg.refine_pull_m:
+            at_limit = True
+            break
+        if not changed:
+            break
+    fitted = [e for e, _ in rounds if e.source == "geometry"]
+    final = max(fitted, key=lambda e: e.state) if fitted else rounds[-1][0]
+    # the observed range: every round's motion expressed along the final axis
+    total = sum(e.state * np.sign(np.dot(e.axis, final.axis) + 1e-12) for e, _ in rounds)
+    centre = segment.mean(axis=0).astype(np.float64)
+    pivot = closest_point_on_line(centre, final.pivot, final.axis) if final.joint_type == REVOLUTE else centre
+    lo, hi = sorted((0.0, float(total)))
+    opened = after.xyz[est.mobile_after] if est.mobile_after.any() else segment
+    return DiscoveredPart(part_id, final.joint_type, unit(final.axis), pivot, (lo, hi), segment.astype(np.float32),
+                          opened.astype(np.float32), float(total), final.source, at_limit, len(rounds),
+                          interactions=records)
+
+
+def robot_eyes(cloud) -> np.ndarray:
+    """Camera eyes a cloud was observed from (``meta['camera_eyes']``)."""
+    return np.asarray(cloud.meta["camera_eyes"], dtype=np.float64)
+
+
+def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreConfig(),
+                     progress: bool = False) -> tuple[list[DiscoveredPart], ExploreLog]:
+    """Run the interaction loop (module docstring) over ``hotspots`` (best first)."""
+    from tqdm import tqdm
+
+    parts: list[DiscoveredPart] = []
+    log = ExploreLog()
+    bar = tqdm(hotspots, desc="interact", unit="hotspot", disable=not progress)
+    for k, h in enumerate(bar):
+        if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
+            break
+        if parts and near_segments(h.point[None], parts, cfg.skip_near_part_m)[0]:
+            log.skipped_on_part += 1
+            continue
+        log.tried += 1
+        before = robot.observe(h.point, h.normal)
+        dirs = pull_directions(h.normal)
+        moved = None
+        for name in cfg.directions:
+            obs = robot.pull(h.point, h.normal, dirs[name], cfg.pull_m)
+            log.pulls += 1
+            if not obs.grasped:
+                log.no_room += 1
+                break
+            if obs.gripper_displacement_m >= cfg.moved_m:
+                after = robot.observe(h.point, h.normal)
+                if cloud_changed(before.xyz, after.xyz, cfg):
+                    moved = (name, obs, after)
+                break
+        log.attempts.append((k, moved is not None, moved[0] if moved else None))
+        if moved is not None:
+            log.succeeded += 1
+            name, obs, after = moved
+            part = characterise(robot, estimator, h.point, h.normal, dirs[name], before, after, obs, cfg,
+                                len(parts))
+            match = find_same_part(part, parts, cfg)
+            if match is None:
+                parts.append(part)
+            else:
+                log.merged += 1
+                parts[match] = merge_parts(parts[match], part)
+        robot.reset()
+        bar.set_postfix(tried=log.tried, parts=len(parts), skipped=log.skipped_on_part)
+    return parts, log
+
+
+def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
+    """Index of the found part ``part``'s segment overlaps by ≥ ``merge_overlap``, or None."""
+    best, best_overlap = None, cfg.merge_overlap
+    for i, other in enumerate(parts):
+        overlap = float(near_segments(part.segment_xyz, [other], cfg.changed_m).mean())
+        if overlap >= best_overlap:
+            best, best_overlap = i, overlap
+    return best
+
+
+def merge_parts(a: DiscoveredPart, b: DiscoveredPart) -> DiscoveredPart:
+    """One part from two explorations of it: the better-supported joint (accepted geometric fit,
+    then more rounds), the union of the segments (on a 1 cm grid), the wider observed range."""
+    from dataclasses import replace
+
+    from houseditto.sim.camera import voxel_downsample
+    from houseditto.types import PointCloud
+
+    keep = a if (a.source == "geometry", a.rounds) >= (b.source == "geometry", b.rounds) else b
+    both = np.concatenate([a.segment_xyz, b.segment_xyz])
+    seg = voxel_downsample(PointCloud(both, np.zeros_like(both)), 0.01).xyz
+    lo, hi = min(a.range[0], b.range[0]), max(a.range[1], b.range[1])
+    return replace(keep, id=a.id, segment_xyz=seg, range=(lo, hi), at_limit=a.at_limit or b.at_limit,
+                   interactions=a.interactions + b.interactions)

@@ -1,0 +1,161 @@
+"""``houseditto run``: scene in, articulated digital twin out.
+
+Simulated scene (:func:`run_scene`): scan → affordance map → hotspots → interaction loop with
+refinement (:mod:`houseditto.pipeline.explore`) → scene model (parts grouped into objects) →
+``articulation.json`` + ``segments.npz`` + ``static.npz``, ``scene.urdf`` + ``static.obj``,
+``viewer.html``, ``hotspots.json`` / ``hotspots.html``, ``report.md`` and ``summary.json`` in the output
+folder. Ground truth (a simulated scene's joints) is only read after the run, to score it.
+
+Recorded interactions (:func:`run_recorded`): a user's scan and before/after clouds with contact
+points (:mod:`houseditto.pipeline.recorded`) go through the same estimation and export, without a robot.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.pipeline.affordance_map import BlockConfig
+from houseditto.pipeline.explore import ExploreConfig
+from houseditto.sim.sensing import ObserveConfig, ScanConfig
+from houseditto.train.checkpoint import WEIGHTS_DIR
+
+
+@dataclass(frozen=True)
+class SystemConfig:
+    """The whole run. The scan matches the affordance training data (320×240 renders, 2.5 cm voxels)."""
+
+    scan: ScanConfig = field(default_factory=lambda: ScanConfig(width=320, height=240, voxel_m=0.025))
+    observe: ObserveConfig = field(default_factory=ObserveConfig)
+    block: BlockConfig = field(default_factory=BlockConfig)
+    explore: ExploreConfig = field(default_factory=ExploreConfig)
+    affordance_weights: str = str(WEIGHTS_DIR / "affordance.pt")
+    articulation_weights: str = str(WEIGHTS_DIR / "articulation_full.pt")
+    n_points: int = 1024
+    geometry: bool = True
+    noise: bool = False
+    seed: int = 0
+    static_margin_m: float = 0.03
+    """Scan points within this of a part's segment belong to the part, not the static scene."""
+
+
+def default_scene(out_dir: str | Path) -> Path:
+    """The built-in default scene: held-out test apartment 0 (never used in training)."""
+    from houseditto.assets.apartment import split_seed, write_apartment
+
+    return write_apartment(split_seed("test", 0), out_dir)
+
+
+def load_estimator(cfg: SystemConfig):
+    from houseditto.pipeline.aggregate import GeometryConfig
+    from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.train.articulation import load_articulation_model
+
+    return ArticulationEstimator(load_articulation_model(cfg.articulation_weights), cfg.n_points,
+                                 GeometryConfig() if cfg.geometry else None, seed=cfg.seed)
+
+
+def static_points(scan, parts, margin_m: float) -> np.ndarray:
+    """(N,) bool: scan points farther than ``margin_m`` from every part's segment."""
+    from houseditto.pipeline.scene_model import near_segments
+
+    return ~near_segments(scan.xyz, parts, margin_m)
+
+
+def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemConfig = SystemConfig(),
+              progress: bool = True) -> dict:
+    """Run the system on a simulated scene (``None``: the default scene); returns the summary dict."""
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.explore import explore_hotspots
+    from houseditto.pipeline.hotspots import find_hotspots, save_hotspots
+    from houseditto.pipeline.robot import SimRobot
+    from houseditto.pipeline.scene_model import SceneModel, group_objects
+    from houseditto.sim.camera import SensorNoise
+    from houseditto.train.affordance import load_affordance_model
+    from houseditto.viz.scene_views import write_affordance_viewer
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if scene_path is None:
+        scene_path = default_scene(out / "scene")
+    scene = load_scene(scene_path)
+    affordance = load_affordance_model(cfg.affordance_weights)
+    estimator = load_estimator(cfg)
+    timings = {}
+    t0 = time.perf_counter()
+    with SimRobot(scene, cfg.scan, cfg.observe, noise=SensorNoise() if cfg.noise else None, seed=cfg.seed) as robot:
+        _stage(progress, f"scanning {scene.name}")
+        scan = robot.scan(progress)
+        timings["scan_s"] = time.perf_counter() - t0
+        _stage(progress, f"affordance on {len(scan):,} points")
+        t = time.perf_counter()
+        scores = predict_affordance(affordance, scan, cfg.block, progress)
+        hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.explore.nms)
+        timings["affordance_s"] = time.perf_counter() - t
+        save_hotspots(out / "hotspots.json", hotspots, str(cfg.affordance_weights), cfg.explore.nms)
+        write_affordance_viewer(scan, scores, hotspots, out / "hotspots.html", f"{scene.name}: hotspots")
+        _stage(progress, f"{len(hotspots)} hotspots; interacting")
+        t = time.perf_counter()
+        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress)
+        timings["interaction_s"] = time.perf_counter() - t
+    group_objects(parts)
+    keep = static_points(scan, parts, cfg.static_margin_m)
+    model = SceneModel(parts, scan.xyz[keep], scan.rgb[keep], str(scene_path),
+                       {**log.to_dict(), "hotspots": len(hotspots), "scan_points": len(scan)})
+    evaluation = None
+    if scan.truth is not None and scan.truth.joints:
+        from houseditto.eval.scene_match import evaluate_scene
+
+        evaluation = evaluate_scene(parts, scan.xyz, scan.truth)
+    timings["total_s"] = time.perf_counter() - t0
+    return export_all(model, out, scene.name, timings, evaluation)
+
+
+def run_recorded(scan_path: str | Path, interactions_dir: str | Path, out_dir: str | Path, up: str = "z",
+                 cfg: SystemConfig = SystemConfig(), progress: bool = True) -> dict:
+    """Estimate the parts of recorded interactions on a user's scan and export the twin."""
+    from houseditto.pipeline.recorded import estimate_recorded, load_interactions
+    from houseditto.pipeline.scene_model import SceneModel, group_objects
+    from houseditto.scan_io import load_scan
+
+    t0 = time.perf_counter()
+    scan = load_scan(scan_path, up)
+    interactions = load_interactions(interactions_dir)
+    _stage(progress, f"{len(interactions)} recorded interactions on {len(scan):,} scan points")
+    parts = estimate_recorded(interactions, load_estimator(cfg))
+    group_objects(parts)
+    keep = static_points(scan, parts, cfg.static_margin_m)
+    model = SceneModel(parts, scan.xyz[keep], scan.rgb[keep], str(scan_path),
+                       {"recorded_interactions": len(interactions), "scan_points": len(scan),
+                        "input_up": up, "frame_note": "outputs are z-up; a y-up input (x, y, z) is (x, -z, y) here"})
+    return export_all(model, Path(out_dir), Path(scan_path).stem, {"total_s": time.perf_counter() - t0}, None)
+
+
+def export_all(model, out: Path, name: str, timings: dict, evaluation: dict | None) -> dict:
+    """Write every output of a run into ``out``; returns the summary (also ``summary.json``)."""
+    from houseditto.export.report import summary_of, write_report
+    from houseditto.export.urdf import write_scene_urdf
+    from houseditto.io_utils import atomic_write_json
+    from houseditto.viz.scene_views import write_twin_viewer
+
+    model.stats["timings_s"] = {k: round(v, 2) for k, v in timings.items()}
+    out.mkdir(parents=True, exist_ok=True)
+    model.save(out)
+    write_scene_urdf(model, out)
+    summary = summary_of(model, evaluation)
+    write_twin_viewer(model, out / "viewer.html", f"{name}: discovered articulation",
+                      {"source": name, **{k: str(v) for k, v in summary["headline"].items()}})
+    write_report(out / "report.md", name, model, summary, evaluation)
+    atomic_write_json(out / "summary.json", summary)
+    return summary
+
+
+def _stage(progress: bool, text: str) -> None:
+    if progress:
+        from tqdm import tqdm
+
+        tqdm.write(f"[houseditto] {text}")

@@ -1,0 +1,123 @@
+"""The interactive system end to end: one cabinet in, articulated twin out (shipped weights)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from houseditto.conventions import REVOLUTE, axis_angle_error
+from houseditto.errors import InputFileError
+from houseditto.pipeline.scene_model import SceneModel
+from houseditto.pipeline.system import SystemConfig, run_recorded, run_scene
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
+FAST = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=40))
+
+
+@pytest.fixture(scope="module")
+def cabinet_run(object_scene_factory, tmp_path_factory):
+    """The whole loop on the smallest scene: a base cabinet (a drawer and two doors) against a wall."""
+    import time
+
+    out = tmp_path_factory.mktemp("cabinet_run")
+    t = time.perf_counter()
+    summary = run_scene(object_scene_factory("base_cabinet", 0), out, FAST, progress=False)
+    return out, summary, time.perf_counter() - t
+
+
+def test_cabinet_run_recovers_every_joint(cabinet_run):
+    out, summary, seconds = cabinet_run
+    assert seconds < 120
+    ev = summary["evaluation"]
+    assert ev["true_parts"] == 3 and len(ev["found"]) == 3, ev
+    for row in ev["rows"]:
+        assert row["type_ok"], row
+        assert row["axis_deg"] < 3.0, row
+        if row["joint_type"] == REVOLUTE:
+            assert row["pos_part_m"] < 0.03, row
+    assert summary["stats"]["interaction_precision"] > 0.3
+
+
+def test_articulation_json_roundtrip_and_schema(cabinet_run):
+    out, _, _ = cabinet_run
+    doc = json.loads((out / "articulation.json").read_text())
+    assert doc["format_version"] == 1 and doc["units"] == {"length": "m", "angle": "rad"}
+    model = SceneModel.load(out)
+    assert len(model.parts) == len(doc["parts"]) >= 3
+    for p, d in zip(model.parts, doc["parts"]):
+        assert np.allclose(p.axis, d["axis"], atol=1e-6) and abs(np.linalg.norm(p.axis) - 1) < 1e-5
+        assert p.range[0] <= 0.0 <= p.range[1] or p.range[0] <= p.range[1]
+        assert len(p.segment_xyz) == d["segment_points"] > 50
+    assert (out / "report.md").read_text().count("| part") >= 1
+
+
+def test_urdf_reloads_and_moves_onto_the_observed_cloud(cabinet_run):
+    """Reload scene.urdf in PyBullet, set each joint to its last observed state: the part's points,
+    carried by the link, land on the cloud observed at that state."""
+    import pybullet as pb
+    from scipy.spatial import cKDTree
+
+    from houseditto.conventions import quat_to_matrix
+
+    out, _, _ = cabinet_run
+    model = SceneModel.load(out)
+    cid = pb.connect(pb.DIRECT)
+    try:
+        body = pb.loadURDF(str(out / "scene.urdf"), useFixedBase=True, physicsClientId=cid)
+        names = {pb.getJointInfo(body, j, physicsClientId=cid)[1].decode(): j
+                 for j in range(pb.getNumJoints(body, physicsClientId=cid))}
+        assert len(names) == len(model.parts)
+        for p in model.parts:
+            j = names[f"joint_{p.id}"]
+            info = pb.getJointInfo(body, j, physicsClientId=cid)
+            assert info[2] == (pb.JOINT_REVOLUTE if p.joint_type == REVOLUTE else pb.JOINT_PRISMATIC)
+            assert info[8] <= p.opened_state + 1e-4 and p.opened_state <= info[9] + 1e-4
+            pb.resetJointState(body, j, 0.0, physicsClientId=cid)
+            closed = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
+            pb.resetJointState(body, j, p.opened_state, physicsClientId=cid)
+            opened = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
+            r0, r1 = quat_to_matrix(closed[5]), quat_to_matrix(opened[5])
+            local = (p.segment_xyz - np.asarray(closed[4])) @ r0
+            moved = local @ r1.T + np.asarray(opened[4])
+            d = cKDTree(p.opened_xyz).query(moved)[0]
+            assert np.median(d) < 0.02, (p.id, p.joint_type, float(np.median(d)))
+            pb.resetJointState(body, j, 0.0, physicsClientId=cid)
+    finally:
+        pb.disconnect(cid)
+
+
+def test_recorded_example_on_a_y_up_noisy_scan(tmp_path):
+    """The committed real-world-style example (noisy scan, hand interactions, y up) gives every part."""
+    from houseditto.scan_io import to_z_up
+
+    summary = run_recorded(EXAMPLE / "scan.ply", EXAMPLE / "interactions", tmp_path, up="y", progress=False)
+    truth = json.loads((EXAMPLE / "truth.json").read_text())["joints"]
+    model = SceneModel.load(tmp_path)
+    assert summary["headline"]["parts found"] == len(truth) == 3
+    for t in truth:
+        axis = to_z_up(np.asarray(t["axis"])[None], "y")[0]
+        err = min(np.rad2deg(axis_angle_error(p.axis, axis)) for p in model.parts if p.joint_type == t["joint_type"])
+        assert err < 5.0, (t["name"], err)
+    assert (tmp_path / "scene.urdf").exists() and (tmp_path / "viewer.html").exists()
+
+
+def test_recorded_input_errors_name_the_file(tmp_path):
+    from houseditto.pipeline.recorded import load_interactions
+
+    (tmp_path / "interactions.json").write_text('{"format_version": 1, "interactions": [{"before": "a.ply"}]}')
+    with pytest.raises(InputFileError, match="a.ply"):
+        load_interactions(tmp_path)
+    (tmp_path / "interactions.json").write_text("{oops")
+    with pytest.raises(InputFileError, match="interactions.json: not valid JSON"):
+        load_interactions(tmp_path)
+
+
+def test_cli_run_needs_both_scan_and_interactions(tmp_path):
+    r = subprocess.run(["houseditto", "run", "--scan", str(EXAMPLE / "scan.ply"), "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "go together" in r.stderr and "Traceback" not in r.stderr
