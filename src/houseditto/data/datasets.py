@@ -65,7 +65,8 @@ class AffordanceBlocks:
     A block is the ``block_m`` × ``block_m`` square column (full height) centred on a tried point.
     Item: ``points`` (n, 6) float32 — xyz relative to the block centre in x, y (z kept: height above
     the floor) and rgb in [0, 1]; ``labels`` (n,) int64 — 1 moved, 0 did not, −1 never tried (ignored
-    by the loss). All tried points of the block are kept.
+    by the loss), 2 never tried but known not to move (label ``tried-static``). All points the robot
+    tried in the block are kept.
     """
 
     def __init__(self, roots, n_points: int = 4096, block_m: float = 1.5, blocks_per_scene: int = 16,
@@ -99,7 +100,7 @@ class AffordanceBlocks:
         centre = sc["xyz"][sc["tried"][rng.integers(len(sc["tried"]))]]
         inside = np.flatnonzero(np.all(np.abs(sc["xyz"][:, :2] - centre[:2]) <= self.block_m / 2, axis=1))
         labels_all = self._labels(sc)
-        tried_inside = inside[labels_all[inside] >= 0]
+        tried_inside = inside[sc["labels"][inside] >= 0]  # the robot's own tries are always kept
         pick = inside[_resample(len(inside), self.n_points, rng, self.augment.dropout,
                                 must=np.searchsorted(inside, tried_inside))]
         xyz = sc["xyz"][pick] - np.array([centre[0], centre[1], 0.0], np.float32)
@@ -124,15 +125,18 @@ class AffordanceBlocks:
 
 
 def tried_static_labels(tried: np.ndarray, part_index: np.ndarray) -> np.ndarray:
-    """The pull outcomes, plus every untried point of a static body as a known negative.
+    """The pull outcomes, plus every untried point of a static body as a known negative
+    (:data:`~houseditto.models.affordance.INFERRED_NEGATIVE`, weighted apart by the loss).
 
     The gripper links to the body it touches, so a pull on static geometry (walls, carcasses, counters)
     never moves a part: its outcome is known without simulating it. Points on movable parts keep
     only their tried outcomes — whether a pull there opens the part (handle side or hinge side) is
     what the robot learns by trying.
     """
+    from houseditto.models.affordance import INFERRED_NEGATIVE
+
     out = tried.copy()
-    out[(out < 0) & (part_index < 0)] = 0
+    out[(out < 0) & (part_index < 0)] = INFERRED_NEGATIVE
     return out
 
 

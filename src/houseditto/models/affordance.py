@@ -54,13 +54,27 @@ class AffordanceNet(nn.Module):
         return self.head(h).squeeze(-1)
 
 
-def bce_dice_loss(logits: torch.Tensor, labels: torch.Tensor, dice_weight: float = 1.0) -> torch.Tensor:
-    """BCE + soft Dice over points with ``labels`` ≥ 0 (labels −1 are ignored), as in 3D AffordanceNet."""
-    mask = labels >= 0
-    if not mask.any():
-        return logits.sum() * 0.0
-    z, y = logits[mask], labels[mask].float()
-    bce = nn.functional.binary_cross_entropy_with_logits(z, y)
-    p = torch.sigmoid(z)
-    dice = 1.0 - (2.0 * (p * y).sum() + 1.0) / (p.sum() + y.sum() + 1.0)
-    return bce + dice_weight * dice
+INFERRED_NEGATIVE = 2
+"""Label of a point never tried whose outcome is known to be 'does not move' (static geometry)."""
+
+
+def bce_dice_loss(logits: torch.Tensor, labels: torch.Tensor, dice_weight: float = 1.0,
+                  inferred_weight: float = 0.3) -> torch.Tensor:
+    """BCE + soft Dice over tried points (labels 0 / 1), as in 3D AffordanceNet; labels −1 are ignored.
+
+    Points labelled :data:`INFERRED_NEGATIVE` add a separate BCE towards 0 weighted by
+    ``inferred_weight``: they outnumber the tried points ~100 to 1, and in the tried terms they would
+    drown the positives.
+    """
+    tried = (labels == 0) | (labels == 1)
+    loss = logits.sum() * 0.0
+    if tried.any():
+        z, y = logits[tried], labels[tried].float()
+        p = torch.sigmoid(z)
+        dice = 1.0 - (2.0 * (p * y).sum() + 1.0) / (p.sum() + y.sum() + 1.0)
+        loss = loss + nn.functional.binary_cross_entropy_with_logits(z, y) + dice_weight * dice
+    inferred = labels == INFERRED_NEGATIVE
+    if inferred.any():
+        z = logits[inferred]
+        loss = loss + inferred_weight * nn.functional.binary_cross_entropy_with_logits(z, torch.zeros_like(z))
+    return loss

@@ -79,7 +79,7 @@ def _softmax(z: np.ndarray) -> np.ndarray:
     return e / e.sum(axis=-1, keepdims=True)
 
 
-def _motion_of(est: JointEstimate) -> tuple[np.ndarray, np.ndarray]:
+def motion_of(est: JointEstimate) -> tuple[np.ndarray, np.ndarray]:
     """The rigid motion (R, t) the estimate describes."""
     from scipy.spatial.transform import Rotation
 
@@ -217,7 +217,7 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
 
     b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
     c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
-    r0, _ = _motion_of(est)
+    r0, _ = motion_of(est)
     sets = [(est.mobile_before, est.mobile_after), changed_points(b, a, c0, c1, cfg)]
     found = fit_moving_part(b, a, c0, c1, sets, cfg, extra_starts=[r0])
     if found is None:

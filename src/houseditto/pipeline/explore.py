@@ -10,9 +10,12 @@ axis, pull along ``u × r`` (prismatic: along ``u``), observe, re-estimate — u
 < ``converge_deg`` and the pivot by < ``converge_m``, or ``refine_rounds`` is reached. A refinement
 pull that cannot move the contact ``limit_m`` means the part is at its limit (recorded).
 
-The final joint of a part is the estimate of the round whose geometric fit was accepted and saw
-the largest motion (largest motions give the best-conditioned screw); without an accepted fit, the
-last round's. The scene is reset to its scanned state after every hotspot (:class:`SimRobot`).
+The final joint of a part comes from the rounds whose geometric fit was accepted: those whose axis
+agrees (≤ 5°) with the medoid axis are averaged, weighted by the motion each saw — one bad round
+among three does not decide, and small motions (poorly conditioned) count little; without an
+accepted fit, the last round's.
+The loop stops after ``patience`` tried hotspots in a row found no new part. The scene is reset
+to its scanned state after every hotspot (:class:`SimRobot`).
 """
 
 from __future__ import annotations
@@ -46,7 +49,9 @@ class ExploreConfig:
     converge_m: float = 0.01
     limit_m: float = 0.02
     max_hotspots_tried: int = 0
-    """Stop after this many attempted hotspots (0: try them all)."""
+    """Stop after this many attempted hotspots (0: no limit)."""
+    patience: int = 60
+    """Stop after this many attempted hotspots in a row found no new part (0: never)."""
 
 
 @dataclass
@@ -59,6 +64,8 @@ class ExploreLog:
     no_room: int = 0
     merged: int = 0
     pulls: int = 0
+    new_part_at: list = field(default_factory=list)
+    stopped_early: bool = False
     attempts: list = field(default_factory=list)
 
     @property
@@ -68,7 +75,8 @@ class ExploreLog:
     def to_dict(self) -> dict:
         return {"hotspots_tried": self.tried, "hotspots_succeeded": self.succeeded,
                 "interaction_precision": self.precision, "skipped_on_found_part": self.skipped_on_part,
-                "no_room": self.no_room, "merged_into_found_part": self.merged, "pulls": self.pulls}
+                "no_room": self.no_room, "merged_into_found_part": self.merged, "pulls": self.pulls,
+                "new_part_at_try": self.new_part_at, "stopped_by_patience": self.stopped_early}
 
 
 def cloud_changed(before_xyz: np.ndarray, after_xyz: np.ndarray, cfg: ExploreConfig) -> bool:
@@ -99,9 +107,25 @@ def interaction_record(est: JointEstimate, point, normal, direction, contact_bef
                              float(est.state), est.joint_type, est.axis, est.pivot, est.source)
 
 
-def _refinement_grasp(est: JointEstimate, after_xyz: np.ndarray, contact) -> tuple[int, np.ndarray] | None:
-    """(index into ``after_xyz``, pull direction) for the next round, or None without mobile points."""
+def _refinement_grasp(est: JointEstimate, before_xyz: np.ndarray, after_xyz: np.ndarray,
+                      contact) -> tuple[int, np.ndarray] | None:
+    """(index into ``after_xyz``, pull direction) for the next round, or None without mobile points.
+
+    Only mobile points that the estimated motion maps back onto a mobile point of the before cloud
+    (within 1.5 cm) qualify: interior surfaces revealed by the opening are not the part.
+
+    Revolute: the predicted-mobile point ~85% of the part's reach from the estimated axis, near
+    mid-height, pulled along ``u × r``; prismatic: the mobile point nearest the last contact, along ``u``."""
+    from scipy.spatial import cKDTree
+
+    from houseditto.pipeline.aggregate import motion_of
+
+    if est.mobile_before.sum() < 10:
+        return None
+    r, t = motion_of(est)
     mobile = np.flatnonzero(est.mobile_after)
+    back = (after_xyz[mobile].astype(np.float64) - t) @ r
+    mobile = mobile[cKDTree(before_xyz[est.mobile_before]).query(back)[0] < 0.015]
     if len(mobile) < 10:
         return None
     pts = after_xyz[mobile].astype(np.float64)
@@ -110,7 +134,9 @@ def _refinement_grasp(est: JointEstimate, after_xyz: np.ndarray, contact) -> tup
         return int(mobile[i]), est.axis
     foot = est.pivot + np.outer((pts - est.pivot) @ est.axis, est.axis)
     radius = np.linalg.norm(pts - foot, axis=1)
-    i = int(np.argsort(radius)[int(0.97 * (len(radius) - 1))])  # far, but not a stray point
+    along = (pts - pts.mean(axis=0)) @ est.axis
+    # far from the hinge (85% of the part's reach: a front, not its edge) and mid-height along the axis
+    i = int(np.argmin(np.abs(radius - 0.85 * np.percentile(radius, 98)) + 0.5 * np.abs(along)))
     return int(mobile[i]), unit(np.cross(est.axis, pts[i] - foot[i]))
 
 
@@ -124,10 +150,31 @@ def _changed(a: JointEstimate, b: JointEstimate, centre, cfg: ExploreConfig) -> 
     return float(np.linalg.norm(pa - pb)) >= cfg.converge_m
 
 
+def _consensus_round(estimates: list[JointEstimate], centre, agree_deg: float = 5.0) -> JointEstimate:
+    """One joint from several rounds: those whose axis lies within ``agree_deg`` of the medoid axis
+    (closest to all others) are averaged, each weighted by the motion it saw (a screw's error shrinks
+    with the motion): axis = weighted mean of the sign-aligned axes, pivot = weighted mean of their
+    axis points nearest ``centre``. Type and the other fields come from the largest-motion round."""
+    from dataclasses import replace
+
+    cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
+    medoid = estimates[int(np.argmin(cost))]
+    agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= agree_deg]
+    best = max(agree, key=lambda e: e.state)
+    w = np.array([max(e.state, 1e-6) for e in agree])
+    axes = np.array([e.axis * np.sign(np.dot(e.axis, best.axis) + 1e-12) for e in agree])
+    axis = unit(w @ axes)
+    pivots = np.array([closest_point_on_line(centre, e.pivot, e.axis) for e in agree])
+    return replace(best, axis=axis, pivot=(w @ pivots) / w.sum())
+
+
 def characterise(robot, estimator, point, normal, direction, before, after, obs, cfg: ExploreConfig,
                  part_id: int) -> DiscoveredPart:
-    """Estimate and refine the joint of the part one successful pull moved (see module docstring)."""
-    from houseditto.geometry import estimate_normals
+    """Estimate and refine the joint of the part one successful pull moved (see module docstring).
+
+    The front's normal is carried along by each estimated motion (the grasp of the next round lies on
+    the same front), which is steadier than a normal fitted at a point near the front's edge."""
+    from houseditto.pipeline.aggregate import motion_of
 
     est = orient_opening(estimator.estimate(before.xyz, before.rgb, after.xyz, after.rgb, obs.contact_before,
                                             obs.contact_after, point), obs.contact_before, obs.contact_after)
@@ -137,13 +184,14 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
     records = [interaction_record(est, point, normal, direction, obs.contact_before, obs.contact_after)]
     at_limit = False
     contact = obs.contact_after
+    n = unit(normal)
     for _ in range(cfg.refine_rounds):
-        grasp = _refinement_grasp(est, after.xyz, contact)
+        grasp = _refinement_grasp(est, before.xyz, after.xyz, contact)
         if grasp is None:
             break
         idx, pull_dir = grasp
         p = after.xyz[idx].astype(np.float64)
-        n = estimate_normals(after.xyz, robot_eyes(after), at=np.array([idx]))[0]
+        n = unit(motion_of(est)[0] @ n)
         before_r = robot.observe(p, n)
         obs_r = robot.pull(p, n, pull_dir, cfg.refine_pull_m)
         if not obs_r.grasped:
@@ -158,14 +206,14 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
         records.append(interaction_record(est_r, p, n, pull_dir, obs_r.contact_before, obs_r.contact_after))
         rounds.append((est_r, obs_r))
         changed = _changed(est, est_r, segment.mean(axis=0), cfg)
-        est, after, contact = est_r, after_r, obs_r.contact_after
+        est, before, after, contact = est_r, before_r, after_r, obs_r.contact_after
         if obs_r.stalled and obs_r.path_length_m < 0.5 * cfg.refine_pull_m:
             at_limit = True
             break
         if not changed:
             break
     fitted = [e for e, _ in rounds if e.source == "geometry"]
-    final = max(fitted, key=lambda e: e.state) if fitted else rounds[-1][0]
+    final = _consensus_round(fitted, segment.mean(axis=0)) if fitted else rounds[-1][0]
     # the observed range: every round's motion expressed along the final axis
     total = sum(e.state * np.sign(np.dot(e.axis, final.axis) + 1e-12) for e, _ in rounds)
     centre = segment.mean(axis=0).astype(np.float64)
@@ -175,11 +223,6 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
     return DiscoveredPart(part_id, final.joint_type, unit(final.axis), pivot, (lo, hi), segment.astype(np.float32),
                           opened.astype(np.float32), float(total), final.source, at_limit, len(rounds),
                           interactions=records)
-
-
-def robot_eyes(cloud) -> np.ndarray:
-    """Camera eyes a cloud was observed from (``meta['camera_eyes']``)."""
-    return np.asarray(cloud.meta["camera_eyes"], dtype=np.float64)
 
 
 def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreConfig(),
@@ -192,6 +235,9 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
     bar = tqdm(hotspots, desc="interact", unit="hotspot", disable=not progress)
     for k, h in enumerate(bar):
         if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
+            break
+        if cfg.patience and log.tried - (log.new_part_at[-1] if log.new_part_at else 0) >= cfg.patience:
+            log.stopped_early = True
             break
         if parts and near_segments(h.point[None], parts, cfg.skip_near_part_m)[0]:
             log.skipped_on_part += 1
@@ -220,6 +266,7 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
             match = find_same_part(part, parts, cfg)
             if match is None:
                 parts.append(part)
+                log.new_part_at.append(log.tried)
             else:
                 log.merged += 1
                 parts[match] = merge_parts(parts[match], part)
