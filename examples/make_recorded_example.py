@@ -29,7 +29,8 @@ from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object
 from houseditto.types import ObjectObservation
 
 OUT = Path(__file__).resolve().parent / "recorded_cabinet"
-MAX_POINTS = 6000
+CROP_M = 0.5
+"""Half-size of the cube kept around the contact in the interaction clouds (metres)."""
 
 
 def to_y_up(xyz: np.ndarray) -> np.ndarray:
@@ -38,13 +39,12 @@ def to_y_up(xyz: np.ndarray) -> np.ndarray:
     return np.stack([xyz[:, 0], xyz[:, 2], -xyz[:, 1]], 1)
 
 
-def _thin(cloud, rng, n: int = MAX_POINTS):
-    idx = np.sort(rng.choice(len(cloud), n, replace=False)) if len(cloud) > n else np.arange(len(cloud))
-    return cloud.xyz[idx], cloud.rgb[idx]
+def _crop(cloud, centre):
+    keep = np.all(np.abs(cloud.xyz - np.asarray(centre, np.float32)) <= CROP_M, axis=1)
+    return cloud.xyz[keep], cloud.rgb[keep]
 
 
 def main() -> None:
-    rng = np.random.default_rng(7)
     noise = SensorNoise()
     observe = ObserveConfig()
     (OUT / "interactions").mkdir(parents=True, exist_ok=True)
@@ -69,7 +69,7 @@ def main() -> None:
                 after = robot.observe(point, normal)
                 name = f"{len(records):03d}"
                 for tag, cloud in (("before", before), ("after", after)):
-                    xyz, rgb = _thin(cloud, rng)
+                    xyz, rgb = _crop(cloud, point)
                     write_ply(OUT / "interactions" / f"{name}_{tag}.ply", to_y_up(xyz), rgb)
                 obs = pulled.observed
                 records.append({"before": f"{name}_before.ply", "after": f"{name}_after.ply",

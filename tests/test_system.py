@@ -16,7 +16,7 @@ from houseditto.pipeline.scene_model import SceneModel
 from houseditto.pipeline.system import SystemConfig, run_recorded, run_scene
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
-FAST = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=40))
+FAST = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=40, patience=15))
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def test_cabinet_run_recovers_every_joint(cabinet_run):
         assert row["axis_deg"] < 3.0, row
         if row["joint_type"] == REVOLUTE:
             assert row["pos_part_m"] < 0.03, row
-    assert summary["stats"]["interaction_precision"] > 0.3
+    assert max(summary["stats"]["new_part_at_try"]) <= 10  # the affordance map points at the parts first
 
 
 def test_articulation_json_roundtrip_and_schema(cabinet_run):

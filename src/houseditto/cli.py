@@ -174,6 +174,39 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_eval(args) -> int:
+    import shlex
+    import tempfile
+
+    from houseditto.assets.apartment import generate_apartment, split_seed, write_apartment
+    from houseditto.assets.scene_spec import resolve_scene_path
+    from houseditto.errors import InputFileError
+    from houseditto.eval.benchmark import run_benchmark
+
+    out = Path(args.out)
+    command = "houseditto eval " + " ".join(shlex.quote(a) for a in args.argv)
+    with tempfile.TemporaryDirectory(prefix="hd_eval_") as tmp:
+        if args.scenes_dir:
+            root = Path(args.scenes_dir)
+            paths = sorted(root.glob("*/scene.json"))
+            if (root / "scene.json").is_file():
+                paths.insert(0, root / "scene.json")
+            if not paths:
+                raise InputFileError(root, "no scene.json in the folder or its subfolders")
+            paths = [resolve_scene_path(p) for p in paths]
+        else:
+            paths, parts, i = [], 0, 0
+            while (args.scenes and len(paths) < args.scenes) or (not args.scenes and parts < args.min_parts):
+                seed = split_seed(args.split, i)
+                paths.append(write_apartment(seed, Path(tmp) / f"{args.split}_{i:03d}"))
+                parts += sum(len([j for j in p.model.joints if j.movable]) for p in generate_apartment(seed)[1])
+                i += 1
+        run_benchmark(paths, out, command=command, progress=not args.quiet)
+    if not args.quiet:
+        print((out / "benchmark.md").read_text())
+    return 0
+
+
 def _say(args, msg: str) -> None:
     if not getattr(args, "quiet", False):
         print(msg)
@@ -291,6 +324,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--articulation-weights", default=None)
     s.set_defaults(func=_cmd_run)
 
+    s = sub.add_parser("eval", help="benchmark: the paper's Tables I and II on held-out scenes (resumable)")
+    s.add_argument("--split", choices=["val", "test"], default="test", help="generated held-out scenes")
+    s.add_argument("--scenes", type=int, default=0, help="number of scenes (default: enough for --min-parts)")
+    s.add_argument("--min-parts", type=int, default=300, help="movable parts to cover (default 300)")
+    s.add_argument("--scenes-dir", default=None, help="a folder of scene.json folders instead of --split")
+    s.add_argument("--out", default="results", help="writes OUT/benchmark.md, OUT/benchmark.json and per-scene "
+                   "results in OUT/benchmark_scenes/ (rerun to resume)")
+    s.set_defaults(func=_cmd_eval)
+
     s = sub.add_parser("data", help="dataset tools")
     data_sub = s.add_subparsers(dest="data_verb", required=True, metavar="TOOL")
     d = data_sub.add_parser("stats", help="class balance, per-category counts, motion histograms")
@@ -308,6 +350,7 @@ def main(argv: list[str] | None = None) -> int:
     from houseditto.errors import HousedittoError
 
     args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return int(args.func(args) or 0)
     except HousedittoError as exc:

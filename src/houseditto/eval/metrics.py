@@ -53,7 +53,9 @@ def summarise(rows: list[dict]) -> dict:
     out = {"n": len(rows)}
     if not rows:
         return out
-    out["iou"] = float(np.mean([r["iou"] for r in rows]))
+    ious = [r["iou"] for r in rows if "iou" in r]  # scene-level part matches carry no IoU
+    if ious:
+        out["iou"] = float(np.mean(ious))
     out["type_acc"] = float(np.mean([r["type_ok"] for r in rows]))
     for jt in ("revolute", "prismatic"):
         sub = [r for r in rows if r["joint_type"] == jt]

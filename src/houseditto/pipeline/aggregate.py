@@ -125,22 +125,25 @@ def contact_component(xyz: np.ndarray, mask: np.ndarray, contact, link_m: float)
 
 
 def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarray, c0, c1,
-                        cfg: GeometryConfig) -> tuple[np.ndarray, np.ndarray]:
+                        cfg: GeometryConfig, trees=None) -> tuple[np.ndarray, np.ndarray]:
     """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
     the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` of the
-    contact, and connected to the contact (:func:`contact_component`)."""
+    contact, and connected to the contact (:func:`contact_component`). ``trees``: prebuilt
+    ``(cKDTree(a), cKDTree(b))``."""
     from scipy.spatial import cKDTree
 
-    def side(src, dst, moved, contact):
+    tree_a, tree_b = trees if trees is not None else (cKDTree(a), cKDTree(b))
+
+    def side(src, tree, moved, contact):
         mob = np.zeros(len(src), bool)
         near = np.flatnonzero(np.linalg.norm(src - contact, axis=1) < cfg.reach_m)
-        tree, bound = cKDTree(dst), 4 * cfg.inlier_m  # farther than this: neither explains the point
+        bound = 4 * cfg.inlier_m  # farther than this: neither explains the point
         d_moved = tree.query(moved[near], distance_upper_bound=bound)[0]
         d_still = tree.query(src[near], distance_upper_bound=bound)[0]
         mob[near] = (d_moved < bound) & (d_moved + cfg.margin_m < d_still)
         return contact_component(src, mob, contact, cfg.link_m)
 
-    return side(b, a, b @ r.T + t, c0), side(a, b, (a - t) @ r, c1)
+    return side(b, tree_a, b @ r.T + t, c0), side(a, tree_b, (a - t) @ r, c1)
 
 
 def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, n: int = 3000):
@@ -168,14 +171,15 @@ def _good(fit, cfg: GeometryConfig) -> bool:
 
 
 def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_starts=()):
-    """Motion of the moving part from noisy candidate point sets, then refined on its own points.
+    """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
-    Candidate motions: the starts of :func:`~houseditto.geometry.motion_starts` and their coarse
-    anchored ICP onto each candidate set (before mask → after mask); the one that explains most of
-    the scene (:func:`explained_fraction`; near-ties go to the smaller rotation) re-segments both
-    clouds (:func:`motion_segmentation`), and ICP of the mobile before points onto the mobile after
-    points refines it (twice, re-segmenting in between). Returns (fit, mobile_before, mobile_after),
-    or None without a usable candidate set.
+    For each candidate (before mask, after mask): the starts of
+    :func:`~houseditto.geometry.motion_starts` and their coarse anchored ICP onto the candidate; the
+    motion that explains most of the scene (:func:`explained_fraction`; near-ties go to the smaller
+    rotation) re-segments both clouds (:func:`motion_segmentation`) and ICP of the mobile before
+    points onto the mobile after points refines it (twice, re-segmenting in between). The candidate
+    whose refined motion explains most wins. Returns (fit, mobile_before, mobile_after), or None
+    without a usable candidate set.
     """
     from scipy.spatial import cKDTree
 
@@ -183,31 +187,34 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
 
     score = explained_fraction(b, a, c0, cfg)
     anchor = (c0, c1, 0.1)
-    motions = []
+    trees = (cKDTree(a), cKDTree(b))
+    results = []
     for mb, ma in candidate_sets:
         if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
             continue
-        src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 600)).astype(int)]
+        src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 500)).astype(int)]
         tree = cKDTree(a[ma])
-        for r0, t0 in motion_starts(src, c0, c1, extra_starts=extra_starts):
-            f = icp(src, a[ma], r0, t0, iterations=25, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
+        motions = []
+        for r0, t0 in motion_starts(src, c0, c1, (0.0, 30.0, 60.0, 95.0), extra_starts):
+            f = icp(src, a[ma], r0, t0, iterations=20, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
             motions += [(r0, t0), (f.rotation, f.translation)]
-    if not motions:
+        scores = [score(r, t) for r, t in motions]
+        top = max(scores)
+        r, t = min((m for m, s in zip(motions, scores) if s >= top - 0.005), key=lambda m: rotation_angle(m[0]))
+        fit = None
+        for _ in range(2):
+            mob_b, mob_a = motion_segmentation(b, a, r, t, c0, c1, cfg, trees)
+            if mob_b.sum() < cfg.min_points or mob_a.sum() < cfg.min_points:
+                break
+            src_m = b[mob_b][np.linspace(0, mob_b.sum() - 1, min(int(mob_b.sum()), 2500)).astype(int)]
+            fit = icp(src_m, a[mob_a], r, t, iterations=40, inlier_m=cfg.inlier_m, anchor=anchor)
+            r, t = fit.rotation, fit.translation
+        if fit is not None:
+            results.append((score(r, t), -fit.rmse_m, fit))
+    if not results:
         return None
-    scores = [score(r, t) for r, t in motions]
-    top = max(scores)
-    r, t = min((m for m, s in zip(motions, scores) if s >= top - 0.02), key=lambda m: rotation_angle(m[0]))
-    fit = None
-    for _ in range(2):
-        mob_b, mob_a = motion_segmentation(b, a, r, t, c0, c1, cfg)
-        if mob_b.sum() < cfg.min_points or mob_a.sum() < cfg.min_points:
-            break
-        src = b[mob_b][np.linspace(0, mob_b.sum() - 1, min(int(mob_b.sum()), 4000)).astype(int)]
-        fit = icp(src, a[mob_a], r, t, iterations=60, inlier_m=cfg.inlier_m, anchor=anchor)
-        r, t = fit.rotation, fit.translation
-    if fit is None:
-        return None
-    return fit, *motion_segmentation(b, a, r, t, c0, c1, cfg)
+    fit = max(results, key=lambda x: x[:2])[2]
+    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, trees)
 
 
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,

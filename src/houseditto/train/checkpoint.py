@@ -80,6 +80,26 @@ def load_weights(path: str | Path) -> dict:
     return load_checked(path) if (path.parent / "SHA256SUMS").exists() else load_checkpoint(path)
 
 
+def ship_checkpoint(src: str | Path, dst: str | Path, resumable: bool = False) -> None:
+    """Copy a run checkpoint into ``weights/`` compactly: float tensors stored as float16 (loading
+    casts them back into the float32 model and optimizer), the optimizer and scheduler kept only
+    when ``resumable``. Rewrite ``SHA256SUMS`` afterwards (:func:`write_sha256sums`)."""
+    import torch
+
+    def half(x):
+        if isinstance(x, torch.Tensor):
+            return x.half() if x.is_floating_point() else x
+        if isinstance(x, dict):  # Adam's step counts stay exact
+            return {k: v if k == "step" else half(v) for k, v in x.items()}
+        if isinstance(x, list | tuple):
+            return type(x)(half(v) for v in x)
+        return x
+
+    ck = load_checkpoint(src)
+    keep = {"model", "config", "history", "kind", "epoch"} | ({"optimizer", "scheduler"} if resumable else set())
+    save_checkpoint(dst, {k: (half(v) if k in ("model", "optimizer") else v) for k, v in ck.items() if k in keep})
+
+
 def config_from_dict(cls, d: dict):
     """A frozen config dataclass from its saved JSON dict (lists back to tuples, unknown keys dropped)."""
     names = {f.name for f in fields(cls)}

@@ -1,0 +1,332 @@
+"""``houseditto eval``: the paper's Tables I and II on held-out scenes, with every baseline.
+
+Per scene (resumable: one JSON per scene under ``OUT/scenes/``):
+
+* **Ours** — the full system (:func:`houseditto.pipeline.explore.explore_hotspots`) on the scan, the
+  robot and the estimator wrapped so that every pull's simulator truth and every estimate's inputs
+  are recorded (the system itself never sees truth).
+* **Table I** (interaction): precision = fraction of tried hotspots whose pulls moved a part (truth:
+  > 15° / 5 cm); coverage = fraction of the scene's movable parts opened — prismatic > 5 cm, revolute
+  > 15° and > 30° — by the exploration pulls alone (*ours w/o refinement*) or including refinement
+  (*ours*). The *annotation-style* affordance baseline pulls its own hotspots (same NMS, same number of
+  tries as ours, no refinement).
+* **Table II** (articulation), on every exploration interaction of ours (the same clouds for every
+  method): ScrewNet-style, w/o heatmaps and ours w/o refinement (each network + geometric stage),
+  and the classical geometric fit alone; *ours* = the refined part estimates, matched to the true
+  parts (:mod:`houseditto.eval.scene_match`), IoU from their exploration interaction.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.conventions import MOVED_PRISMATIC_M, MOVED_REVOLUTE_RAD
+from houseditto.eval.metrics import joint_errors, summarise
+from houseditto.io_utils import atomic_write_json
+from houseditto.pipeline.system import SystemConfig
+from houseditto.train.checkpoint import WEIGHTS_DIR
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    system: SystemConfig = field(default_factory=SystemConfig)
+    annotation_weights: str = str(WEIGHTS_DIR / "affordance_annotation.pt")
+    screwnet_weights: str = str(WEIGHTS_DIR / "articulation_screwnet.pt")
+    no_heatmap_weights: str = str(WEIGHTS_DIR / "articulation_no-heatmap.pt")
+
+
+class RecordingRobot:
+    """A :class:`~houseditto.pipeline.robot.SimRobot` that records, per tried hotspot (an *episode*,
+    ended by :meth:`reset`), every pull's joint truth and every observation; and an ``estimate``
+    hook for the estimator, so each estimate is stored with the clouds (and truth) it came from."""
+
+    def __init__(self, robot):
+        self.robot, self.episodes = robot, [self._episode()]
+        self._clouds: list = []
+
+    @staticmethod
+    def _episode() -> dict:
+        return {"pulls": [], "estimates": []}
+
+    def observe(self, centre, normal):
+        cloud = self.robot.observe(centre, normal)
+        self._clouds = [*self._clouds[-1:], cloud]
+        return cloud
+
+    def pull(self, point, normal, direction, distance_m):
+        q0 = self.robot.world.joint_positions()
+        obs = self.robot.pull(point, normal, direction, distance_m)
+        self.episodes[-1]["pulls"].append((q0, self.robot.world.joint_positions() - q0))
+        return obs
+
+    def reset(self):
+        self.robot.reset()
+        self.episodes.append(self._episode())
+
+    def wrap(self, estimator):
+        robot = self
+
+        class _Recording:
+            def estimate(self, *args):
+                est = estimator.estimate(*args)
+                ep = robot.episodes[-1]
+                ep["estimates"].append({"args": args, "clouds": tuple(robot._clouds),
+                                        "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
+                return est
+
+        return _Recording()
+
+
+def _thresholds(joints) -> np.ndarray:
+    return np.array([MOVED_PRISMATIC_M if j.is_prismatic else MOVED_REVOLUTE_RAD for j in joints])
+
+
+def _truth_of(record, joints) -> dict | None:
+    """The part an interaction moved most (relative to the thresholds) and its joint, or None."""
+    _, delta = record["pull"]
+    if not len(joints):
+        return None
+    ratio = np.abs(delta) / _thresholds(joints)
+    p = int(np.argmax(ratio))
+    return None if ratio[p] < 0.2 else {"part": p, "joint": joints[p], "state": float(delta[p])}
+
+
+def score_interaction(est, truth, before, after) -> dict:
+    j = truth["joint"]
+    mb, ma = before.truth.part_index == truth["part"], after.truth.part_index == truth["part"]
+    centre = before.xyz[mb].mean(axis=0) if mb.any() else j.part_centre
+    row = joint_errors(est, j.joint_type, j.axis, j.pivot, truth["state"], centre, mb, ma)
+    row["category"] = j.category
+    return row
+
+
+def annotation_table_one(robot, scan, cfg: BenchmarkConfig, n_tries: int) -> dict:
+    """Tried hotspots, hits and per-joint openings of the annotation-style affordance's hotspots
+    (pulled like ours, no refinement), with the same number of tries as ours."""
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.hotspots import find_hotspots
+    from houseditto.sim.gripper import pull_directions
+    from houseditto.train.affordance import load_affordance_model
+
+    model = load_affordance_model(cfg.annotation_weights)
+    scores = predict_affordance(model, scan, cfg.system.block)
+    hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.system.explore.nms)
+    joints, ex = robot.world.joints, cfg.system.explore
+    best, hits = np.zeros(len(joints)), 0
+    robot.reset()
+    q_scan = robot.world.joint_positions()
+    for h in hotspots[:n_tries]:
+        dirs = pull_directions(h.normal)
+        for name in ex.directions:
+            robot.reset()
+            obs = robot.pull(h.point, h.normal, dirs[name], ex.pull_m)
+            delta = robot.world.joint_positions() - q_scan
+            best = np.maximum(best, np.abs(delta))
+            if not obs.grasped:
+                break
+            if (np.abs(delta) > _thresholds(joints)).any():
+                hits += 1
+                break
+    robot.reset()
+    return {"tried": min(n_tries, len(hotspots)), "hits": hits, "opening": best.tolist()}
+
+
+def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
+    """Everything the tables need from one scene (see module docstring)."""
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.eval.scene_match import evaluate_scene as match_scene
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.aggregate import geometric_only
+    from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.pipeline.explore import explore_hotspots
+    from houseditto.pipeline.hotspots import find_hotspots
+    from houseditto.pipeline.robot import SimRobot
+    from houseditto.pipeline.system import load_estimator
+    from houseditto.train.affordance import load_affordance_model
+    from houseditto.train.articulation import load_articulation_model
+
+    s = cfg.system
+    t0 = time.perf_counter()
+    scene = load_scene(scene_path)
+    with SimRobot(scene, s.scan, s.observe, seed=s.seed) as sim:
+        scan = sim.scan()
+        joints, q_scan = sim.world.joints, sim.world.joint_positions()
+        scores = predict_affordance(load_affordance_model(s.affordance_weights), scan, s.block)
+        hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), s.explore.nms)
+        robot = RecordingRobot(sim)
+        ours = load_estimator(s)
+        parts, log = explore_hotspots(robot, hotspots, robot.wrap(ours), s.explore)
+        episodes = [e for e in robot.episodes if e["pulls"]]
+        thresh = _thresholds(joints)
+        open_explore, open_all, hits = np.zeros(len(joints)), np.zeros(len(joints)), 0
+        for e in episodes:
+            n_explore = e["estimates"][0]["pulls_so_far"] if e["estimates"] else len(e["pulls"])
+            for i, (q0, delta) in enumerate(e["pulls"]):
+                reached = np.abs(q0 + delta - q_scan)
+                open_all = np.maximum(open_all, reached)
+                if i < n_explore:
+                    open_explore = np.maximum(open_explore, reached)
+            hits += any((np.abs(d) > thresh).any() for _, d in e["pulls"][:n_explore])
+        annotation = annotation_table_one(sim, scan, cfg, max(log.tried, 1))
+        methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
+                   "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
+                                                              s.n_points),
+                   "ours w/o refinement": ours}
+        rows: dict[str, list] = {k: [] for k in (*methods, "classical geometric fit")}
+        for e in episodes:
+            if not e["estimates"]:
+                continue
+            rec = e["estimates"][0]
+            truth = _truth_of(rec, joints)
+            if truth is None:
+                continue
+            before, after = rec["clouds"]
+            for name, m in methods.items():
+                rows[name].append(score_interaction(m.estimate(*rec["args"]), truth, before, after))
+            b_xyz, _, a_xyz, _, c0, c1, _ = rec["args"]
+            rows["classical geometric fit"].append(score_interaction(geometric_only(b_xyz, a_xyz, c0, c1), truth,
+                                                                     before, after))
+        match = match_scene(parts, scan.xyz, scan.truth)
+    return {"scene": scene.name,
+            "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],
+            "ours": {"tried": log.tried, "hits": hits, "open_explore": open_explore.tolist(),
+                     "open_all": open_all.tolist(), "match": {k: v for k, v in match.items() if k != "matches"}},
+            "annotation": annotation, "table2": rows, "seconds": time.perf_counter() - t0}
+
+
+PAPER_TABLE_I = {"3D AffordanceNet labels (paper)": (0.56, 0.23, 0.26, 0.03),
+                 "ours w/o refinement (paper)": (0.66, 0.60, 0.72, 0.10),
+                 "ours (paper)": (0.66, 0.60, 0.72, 0.55)}
+PAPER_TABLE_II = {"ScrewNet-style (paper)": (0.34, 0.28, 46.19, 0.13),
+                  "ours w/o refinement (paper)": (0.78, 0.04, 49.0, 0.06),
+                  "ours w/o heatmaps (paper)": (0.78, 0.05, 31.0, 0.05),
+                  "ours (paper)": (0.81, 0.04, 25.2, 0.04)}
+"""The paper's numbers as printed (Table II: mobile IoU, prismatic and revolute axis errors, revolute
+position error in units of the object's size). ``ours (paper)`` precision and prismatic coverage are
+the w/o-refinement values, as refinement adds no hotspot tries."""
+
+
+def coverage(openings: np.ndarray, kinds: list[str]) -> dict:
+    """Fractions of parts opened: prismatic > 5 cm, revolute > 15° and > 30° (``openings`` rad or m)."""
+    o, k = np.asarray(openings), np.asarray(kinds)
+    pri, rev = o[k == "prismatic"], o[k == "revolute"]
+    def frac(x) -> float:
+        return float(np.mean(x)) if len(x) else float("nan")
+
+    return {"prismatic": frac(pri > MOVED_PRISMATIC_M), "revolute_15": frac(rev > np.deg2rad(15)),
+            "revolute_30": frac(rev > np.deg2rad(30)), "n_prismatic": len(pri), "n_revolute": len(rev)}
+
+
+def tables(results: list[dict]) -> dict:
+    """Table I, Table II and the per-category breakdown from per-scene results."""
+    kinds = [p["joint_type"] for r in results for p in r["parts"]]
+    cats = [p["category"] for r in results for p in r["parts"]]
+    ours_open = {k: np.concatenate([r["ours"][k] for r in results]) if results else np.zeros(0)
+                 for k in ("open_explore", "open_all")}
+    ann_open = np.concatenate([r["annotation"]["opening"] for r in results]) if results else np.zeros(0)
+    def prec(hits, tried) -> float:
+        return hits / tried if tried else float("nan")
+
+    ours_prec = prec(sum(r["ours"]["hits"] for r in results), sum(r["ours"]["tried"] for r in results))
+    t1 = {"annotation-style affordance": {"precision": prec(sum(r["annotation"]["hits"] for r in results),
+                                                            sum(r["annotation"]["tried"] for r in results)),
+                                          **coverage(ann_open, kinds)},
+          "ours w/o refinement": {"precision": ours_prec, **coverage(ours_open["open_explore"], kinds)},
+          "ours": {"precision": ours_prec, **coverage(ours_open["open_all"], kinds)}}
+    t2 = {}
+    for name in ("ScrewNet-style", "ours w/o refinement", "ours w/o heatmaps", "classical geometric fit"):
+        t2[name] = summarise([row for r in results for row in r["table2"][name]])
+    final = [row for r in results for row in r["ours"]["match"]["rows"]]
+    t2["ours"] = summarise(final)
+    t2["ours"]["iou"] = t2["ours w/o refinement"].get("iou", float("nan"))  # same exploration segmentation
+    found = sum(len(r["ours"]["match"]["found"]) for r in results)
+    predicted = sum(r["ours"]["match"]["predicted_parts"] for r in results)
+    discovery = {"true_parts": len(kinds), "found": found, "predicted": predicted,
+                 "recall": found / len(kinds) if kinds else float("nan"),
+                 "precision": found / predicted if predicted else float("nan")}
+    per_cat = {}
+    for c in sorted(set(cats)):
+        idx = [i for i, x in enumerate(cats) if x == c]
+        sub_rows = [row for row in final if row["category"] == c]
+        per_cat[c] = {"parts": len(idx), **coverage(ours_open["open_all"][idx], [kinds[i] for i in idx]),
+                      **{k: v for k, v in summarise(sub_rows).items() if k.endswith("axis_deg_mean")
+                         or k.endswith("pos_part_m_mean") or k == "n"}}
+    return {"table1": t1, "table2": t2, "discovery": discovery, "per_category": per_cat}
+
+
+def _f(v, fmt="{:.2f}") -> str:
+    return fmt.format(v) if isinstance(v, int | float) and v == v else "—"
+
+
+def benchmark_markdown(t: dict, meta: dict) -> str:
+    lines = ["# houseditto benchmark: the paper's Tables I and II", "",
+             f"Scenes: {meta['scenes']} ({meta['source']}), {t['discovery']['true_parts']} movable parts; "
+             f"{meta['minutes']:.1f} min on {meta['machine']}. Command: `{meta['command']}`.", "",
+             "## Table I — interaction", "",
+             "| method | precision | coverage prismatic | revolute > 15° | revolute > 30° |", "|---|---|---|---|---|"]
+    for name, r in t["table1"].items():
+        lines.append(f"| {name} | {_f(r['precision'])} | {_f(r['prismatic'])} | {_f(r['revolute_15'])} | "
+                     f"{_f(r['revolute_30'])} |")
+    for name, v in PAPER_TABLE_I.items():
+        lines.append(f"| *{name}* | {v[0]:.2f} | {v[1]:.2f} | {v[2]:.2f} | {v[3]:.2f} |")
+    lines += ["", "## Table II — articulation (mean errors; degrees, metres)", "",
+              "| method | n | mobile IoU | prismatic axis° | revolute axis° | revolute pos @part (m) | "
+              "revolute pos line (m) | type acc |", "|---|---|---|---|---|---|---|---|"]
+    for name, r in t["table2"].items():
+        lines.append(f"| {name} | {r.get('n', 0)} | {_f(r.get('iou'), '{:.3f}')} | "
+                     f"{_f(r.get('prismatic_axis_deg_mean'))} | {_f(r.get('revolute_axis_deg_mean'))} | "
+                     f"{_f(r.get('revolute_pos_part_m_mean'), '{:.3f}')} | "
+                     f"{_f(r.get('revolute_pos_line_m_mean'), '{:.3f}')} | {_f(r.get('type_acc'), '{:.3f}')} |")
+    for name, v in PAPER_TABLE_II.items():
+        lines.append(f"| *{name}* | | {v[0]:.2f} | {v[1]:.2f} | {v[2]:.2f} | {v[3]:.2f} (normalised) | | |")
+    d = t["discovery"]
+    lines += ["", f"Part discovery: {d['found']} of {d['true_parts']} true parts found (recall {_f(d['recall'])}), "
+              f"{d['predicted']} parts reported (precision {_f(d['precision'])}).", "",
+              "## Per category (ours)", "", "| category | parts | prismatic cov | rev > 30° | rev axis° | "
+              "rev pos @part (m) | pri axis° |", "|---|---|---|---|---|---|---|"]
+    for c, r in t["per_category"].items():
+        lines.append(f"| {c} | {r['parts']} | {_f(r['prismatic'])} | {_f(r['revolute_30'])} | "
+                     f"{_f(r.get('revolute_axis_deg_mean'))} | {_f(r.get('revolute_pos_part_m_mean'), '{:.3f}')} | "
+                     f"{_f(r.get('prismatic_axis_deg_mean'))} |")
+    lines += ["", "What differs from the paper: PyBullet box-built furniture in generated apartments instead of "
+              "iGibson/CubiCasa5K scenes; a floating-ball gripper with a compliant pull; full-resolution "
+              "1 cm observation clouds; a geometric stage after the network. Ours' IoU is that of its "
+              "exploration interaction (refinement does not re-segment the scanned state)."]
+    return "\n".join(lines) + "\n"
+
+
+def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig = BenchmarkConfig(),
+                  command: str = "", progress: bool = True) -> dict:
+    """Evaluate every scene (resumable: ``out_dir/benchmark_scenes/NNN.json``, keyed by the scene's
+    name), write ``benchmark.json`` and ``benchmark.md`` in ``out_dir``; returns the tables."""
+    import platform
+
+    from tqdm import tqdm
+
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.io_utils import atomic_write_text
+
+    out = Path(out_dir)
+    (out / "benchmark_scenes").mkdir(parents=True, exist_ok=True)
+    results, t0 = [], time.perf_counter()
+    bar = tqdm(scene_paths, desc="eval", unit="scene", disable=not progress)
+    for i, path in enumerate(bar):
+        f = out / "benchmark_scenes" / f"{i:03d}.json"
+        if f.exists() and json.loads(f.read_text()).get("scene") == load_scene(path).name:
+            results.append(json.loads(f.read_text()))
+            continue
+        r = evaluate_scene(path, cfg)
+        atomic_write_json(f, r)
+        results.append(r)
+        bar.set_postfix(parts=sum(len(x["parts"]) for x in results))
+    t = tables(results)
+    meta = {"scenes": len(results), "source": command or "scene list", "machine": platform.machine(),
+            "minutes": (time.perf_counter() - t0) / 60.0, "command": command}
+    atomic_write_json(out / "benchmark.json", {**t, "meta": meta})
+    atomic_write_text(out / "benchmark.md", benchmark_markdown(t, meta))
+    return t
