@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 
-.PHONY: demo test install lint bench clean
+.PHONY: demo test install lint bench eval clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,19 +14,21 @@ $(VENV)/.installed: pyproject.toml
 install: $(VENV)/.installed
 
 demo: install
-	$(VENV)/bin/houseditto scene --seed 0 --out $(OUT)/scene
-	$(VENV)/bin/houseditto scan $(OUT)/scene --out $(OUT)/scan.npz
-	$(VENV)/bin/houseditto view $(OUT)/scan.npz --out $(OUT)/scan.html
-	@echo "open $(OUT)/scan.html in a browser"
+	$(VENV)/bin/houseditto run --out $(OUT)
+	@echo "open $(OUT)/viewer.html in a browser (offline); the twin is $(OUT)/scene.urdf"
 
 test: install
 	$(PY) -m pytest -q
 
 lint: install
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks examples
 
 bench: install
 	$(PY) benchmarks/sim_timing.py --out results/sim_timing.json
+	$(PY) benchmarks/articulation_eval.py --out results/articulation_eval.json
+
+eval: install
+	$(VENV)/bin/houseditto eval --split test --out results
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache

@@ -18,7 +18,7 @@ def test_help_is_fast_and_lists_the_verbs():
     out = subprocess.run([sys.executable, "-m", "houseditto.cli", "--help"], capture_output=True, text=True,
                          check=True).stdout
     assert time.perf_counter() - t < 2.0  # includes interpreter start-up; the import itself is ~15 ms
-    for verb in ("scene", "scan", "view"):
+    for verb in ("scene", "scan", "view", "run", "eval", "hotspots", "train"):
         assert verb in out
     mods = subprocess.run([sys.executable, "-c", "import houseditto.cli, sys; "
                            "print(sorted(m for m in ('torch','pybullet','numpy','scipy') if m in sys.modules))"],

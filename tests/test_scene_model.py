@@ -21,7 +21,7 @@ def _plate(centre, size=(0.02, 0.4, 0.6), n=2000, seed=0) -> np.ndarray:
 
 def _part(i, centre, joint_type="revolute", axis=(0, 0, 1), pivot=None) -> DiscoveredPart:
     seg = _plate(centre, seed=i)
-    pivot = np.asarray(centre, float) + [0, -0.2, 0] if pivot is None else np.asarray(pivot, float)
+    pivot = np.asarray(centre, float) + np.array([0, -0.2, 0]) if pivot is None else np.asarray(pivot, float)
     return DiscoveredPart(i, joint_type, np.asarray(axis, float), pivot, (0.0, 0.5), seg, seg, 0.5, "geometry")
 
 
@@ -84,13 +84,14 @@ def test_urdf_loads_with_joint_types_limits_and_axes(tmp_path):
     cid = pb.connect(pb.DIRECT)
     try:
         body = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=cid)
-        infos = [pb.getJointInfo(body, j, physicsClientId=cid) for j in range(pb.getNumJoints(body, physicsClientId=cid))]
+        n = pb.getNumJoints(body, physicsClientId=cid)
+        infos = [pb.getJointInfo(body, j, physicsClientId=cid) for j in range(n)]
         assert [i[2] for i in infos] == [pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC]
         assert [round(i[9], 4) for i in infos] == [0.5, 0.5]
         assert np.allclose(infos[1][13], [1, 0, 0])
         pb.resetJointState(body, 1, 0.3, physicsClientId=cid)
         moved = pb.getLinkState(body, 1, computeForwardKinematics=True, physicsClientId=cid)[4]
-        assert np.allclose(moved, np.asarray(model.parts[1].pivot) + [0.3, 0, 0], atol=1e-5)
+        assert np.allclose(moved, np.asarray(model.parts[1].pivot) + np.array([0.3, 0, 0]), atol=1e-5)
     finally:
         pb.disconnect(cid)
 
@@ -113,7 +114,7 @@ def test_read_pcd_ascii_and_binary_with_packed_colour(tmp_path):
         assert np.allclose(c.xyz, xyz, atol=1e-6), name
         assert np.allclose(c.rgb, [[1.0, 128 / 255, 0.0], [0.0, 0.0, 1.0]], atol=1e-6), name
     (tmp_path / "c.pcd").write_text(head + "DATA binary_compressed\n")
-    with pytest.raises(InputFileError, match="c.pcd: unsupported PCD DATA"):
+    with pytest.raises(InputFileError, match=r"c\.pcd: unsupported PCD DATA"):
         read_cloud_file(tmp_path / "c.pcd")
 
 

@@ -71,7 +71,7 @@ def test_bad_scene_files_get_clear_errors(tmp_path, mutate, message):
 
 def test_invalid_json_names_line_and_column(tmp_path):
     p = _write(tmp_path, '{"format_version": 1,\n "objects": [}')
-    with pytest.raises(InputFileError, match="invalid JSON at line 2"):
+    with pytest.raises(InputFileError, match=r"not valid JSON .*line 2"):
         load_scene(p)
 
 

@@ -31,7 +31,7 @@ def cabinet_run(object_scene_factory, tmp_path_factory):
 
 
 def test_cabinet_run_recovers_every_joint(cabinet_run):
-    out, summary, seconds = cabinet_run
+    _, summary, seconds = cabinet_run
     assert seconds < 120
     ev = summary["evaluation"]
     assert ev["true_parts"] == 3 and len(ev["found"]) == 3, ev
@@ -110,10 +110,10 @@ def test_recorded_input_errors_name_the_file(tmp_path):
     from houseditto.pipeline.recorded import load_interactions
 
     (tmp_path / "interactions.json").write_text('{"format_version": 1, "interactions": [{"before": "a.ply"}]}')
-    with pytest.raises(InputFileError, match="a.ply"):
+    with pytest.raises(InputFileError, match=r"a\.ply"):
         load_interactions(tmp_path)
     (tmp_path / "interactions.json").write_text("{oops")
-    with pytest.raises(InputFileError, match="interactions.json: not valid JSON"):
+    with pytest.raises(InputFileError, match=r"interactions\.json: not valid JSON"):
         load_interactions(tmp_path)
 
 

@@ -42,3 +42,25 @@ def atomic_save_npz(path: str | Path, **arrays: np.ndarray) -> None:
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def read_json_document(path: str | Path, format_version: int, missing: str = "no such file") -> dict:
+    """A JSON object with ``format_version`` equal to ``format_version``; every problem (missing,
+    not JSON, not an object, another version) raises :class:`~houseditto.errors.InputFileError`."""
+    from houseditto.errors import InputFileError
+
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputFileError(path, missing) from None
+    except json.JSONDecodeError as exc:
+        raise InputFileError(path, f"not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    except UnicodeDecodeError:
+        raise InputFileError(path, "not valid JSON (not UTF-8 text)") from None
+    if not isinstance(doc, dict):
+        raise InputFileError(path, "must hold a JSON object")
+    version = doc.get("format_version")
+    if version != format_version:
+        raise InputFileError(path, f"format_version {version!r} is not supported (use {format_version})")
+    return doc

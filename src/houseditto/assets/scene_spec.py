@@ -18,7 +18,6 @@ Keys not listed here are an error (a typo must not be silently ignored).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.errors import InputFileError
-from houseditto.io_utils import atomic_write_json
+from houseditto.io_utils import atomic_write_json, read_json_document
 
 SCENE_FORMAT_VERSION = 1
 _TOP_KEYS = {"format_version", "objects", "name", "meta"}
@@ -96,20 +95,10 @@ def _vector(path, where, value, n) -> tuple[float, ...]:
 def load_scene(path: str | Path) -> SceneSpec:
     """Read and validate a ``scene.json``; every problem is an :class:`InputFileError` naming the file."""
     path = resolve_scene_path(path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputFileError(path, f"invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    except UnicodeDecodeError:
-        raise InputFileError(path, "not a UTF-8 text file") from None
-    if not isinstance(doc, dict):
-        raise InputFileError(path, "the top level must be a JSON object")
+    doc = read_json_document(path, SCENE_FORMAT_VERSION)
     unknown = set(doc) - _TOP_KEYS
     if unknown:
         raise InputFileError(path, f"unknown top-level key(s) {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
-    if doc.get("format_version") != SCENE_FORMAT_VERSION:
-        raise InputFileError(path, f"format_version must be {SCENE_FORMAT_VERSION}, "
-                                   f"got {doc.get('format_version')!r}")
     objects = doc.get("objects")
     if not isinstance(objects, list) or not objects:
         raise InputFileError(path, "'objects' must be a non-empty list")

@@ -14,7 +14,6 @@ estimated like a robot's (network + geometric stage); interactions of the same p
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,18 +49,12 @@ def _point(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray:
 
 def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
     """Read ``folder/interactions.json`` and the clouds it names; problems raise :class:`InputFileError`."""
+    from houseditto.io_utils import read_json_document
     from houseditto.scan_io import read_cloud_file
 
     folder = Path(folder)
     path = folder / "interactions.json" if folder.is_dir() else folder
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputFileError(path, "no such file (expected DIR/interactions.json)") from None
-    except json.JSONDecodeError as exc:
-        raise InputFileError(path, f"not valid JSON ({exc.msg}, line {exc.lineno})") from None
-    if doc.get("format_version") != RECORDED_FORMAT_VERSION:
-        raise InputFileError(path, f"format_version {doc.get('format_version')!r} is not supported (use 1)")
+    doc = read_json_document(path, RECORDED_FORMAT_VERSION, "no such file (expected DIR/interactions.json)")
     up = doc.get("up", "z")
     if up not in ("z", "y"):
         raise InputFileError(path, f"up must be 'z' or 'y', got {up!r}")

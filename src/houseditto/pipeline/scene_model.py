@@ -23,7 +23,6 @@ Saved as ``articulation.json`` (schema below, ``format_version``) and ``segments
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,7 +30,7 @@ import numpy as np
 
 from houseditto.conventions import JOINT_TYPES
 from houseditto.errors import InputFileError
-from houseditto.io_utils import atomic_save_npz, atomic_write_json
+from houseditto.io_utils import atomic_save_npz, atomic_write_json, read_json_document
 
 ARTICULATION_FORMAT_VERSION = 1
 
@@ -133,14 +132,7 @@ class SceneModel:
         path = Path(path)
         if path.is_dir():
             path = path / "articulation.json"
-        try:
-            doc = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise InputFileError(path, "no such file") from None
-        except json.JSONDecodeError as exc:
-            raise InputFileError(path, f"not valid JSON ({exc.msg}, line {exc.lineno})") from None
-        if doc.get("format_version") != ARTICULATION_FORMAT_VERSION:
-            raise InputFileError(path, f"format_version {doc.get('format_version')!r} is not supported")
+        doc = read_json_document(path, ARTICULATION_FORMAT_VERSION)
         try:
             with np.load(path.parent / "segments.npz") as seg, np.load(path.parent / "static.npz") as st:
                 segments = {k: seg[k] for k in seg.files}
