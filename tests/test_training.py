@@ -42,3 +42,34 @@ def test_articulation_training_runs_and_validates(dataset, tmp_path):
     assert h["net_n"] == 2 and np.isfinite(h["net_type_acc"])
     model = load_articulation_model(tmp_path / "art" / "best.pt")
     assert model.cfg.variant == "full"
+
+
+def test_shipped_checkpoints_are_half_precision_checksummed_and_resumable(dataset, tmp_path):
+    import torch
+
+    from houseditto.train.checkpoint import load_checkpoint, ship_checkpoint, write_sha256sums
+    from houseditto.train.loop import resume
+
+    root, _, _ = dataset
+    cfg = ArticulationTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "art"), epochs=1,
+                                  batch_size=2, n_points=256, val_samples=1, net=TINY_ART)
+    train_articulation(cfg, progress=False)
+    ship = tmp_path / "weights"
+    ship.mkdir()
+    ship_checkpoint(tmp_path / "art" / "best.pt", ship / "a.pt")
+    ship_checkpoint(tmp_path / "art" / "last.pt", ship / "a_last.pt", resumable=True)
+    write_sha256sums(ship)
+    assert all(v.dtype == torch.float16 for v in load_checkpoint(ship / "a.pt")["model"].values()
+               if v.is_floating_point())
+    full, half = load_articulation_model(tmp_path / "art" / "best.pt"), load_articulation_model(ship / "a.pt")
+    x, c = torch.rand(1, 256, 6), torch.zeros(1, 3)
+    with torch.no_grad():
+        assert torch.allclose(full(x, x, c, c)["seg_before"], half(x, x, c, c)["seg_before"], atol=2e-2)
+    run = tmp_path / "again"
+    run.mkdir()
+    (run / "last.pt").write_bytes((ship / "a_last.pt").read_bytes())
+    model = type(full)(full.cfg)
+    opt = torch.optim.AdamW(model.parameters())
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=2)
+    history, epoch = resume(run, model, opt, sched)
+    assert epoch == 1 and len(history) == 1

@@ -1,0 +1,62 @@
+"""Benchmark metrics against hand-computed cases (Tables I and II aggregation, part matching)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from houseditto.eval.benchmark import benchmark_markdown, coverage, tables
+from houseditto.eval.scene_match import match_parts, part_errors
+from houseditto.pipeline.scene_model import DiscoveredPart
+from houseditto.types import JointSpec
+
+
+def test_coverage_thresholds():
+    c = coverage(np.array([0.06, 0.03, np.deg2rad(20), np.deg2rad(40), np.deg2rad(10)]),
+                 ["prismatic", "prismatic", "revolute", "revolute", "revolute"])
+    assert c["prismatic"] == 0.5
+    assert c["revolute_15"] == pytest.approx(2 / 3) and c["revolute_30"] == pytest.approx(1 / 3)
+    assert (c["n_prismatic"], c["n_revolute"]) == (2, 3)
+
+
+def _scene(hits, tried, ann_hits, ann_tried, opening, found, predicted):
+    parts = [{"name": "a", "joint_type": "prismatic", "category": "drawer_chest"},
+             {"name": "b", "joint_type": "revolute", "category": "pantry"}]
+    row = {"part": 0, "truth": 1, "joint_type": "revolute", "category": "pantry", "type_ok": True, "axis_deg": 1.0,
+           "pos_part_m": 0.01, "pos_line_m": 0.005}
+    t2 = {"iou": 0.9, "axis_deg": 2.0, "type_ok": True, "joint_type": "revolute", "state_err": 1.0,
+          "pos_part_m": 0.02, "pos_line_m": 0.01, "category": "pantry"}
+    return {"parts": parts, "ours": {"tried": tried, "hits": hits, "open_explore": [0.0, opening],
+                                     "open_all": [0.1, opening + 0.3],
+                                     "match": {"rows": [row] * found, "found": list(range(found)),
+                                               "predicted_parts": predicted}},
+            "annotation": {"tried": ann_tried, "hits": ann_hits, "opening": [0.0, 0.0]},
+            "table2": {k: [t2] for k in ("ScrewNet-style", "ours w/o refinement", "ours w/o heatmaps",
+                                         "classical geometric fit")}}
+
+
+def test_tables_aggregate_over_scenes():
+    t = tables([_scene(3, 4, 1, 4, np.deg2rad(20), 1, 2), _scene(1, 6, 0, 6, np.deg2rad(10), 1, 1)])
+    assert t["table1"]["ours"]["precision"] == pytest.approx(0.4)  # (3 + 1) / (4 + 6)
+    assert t["table1"]["annotation-style affordance"]["precision"] == pytest.approx(0.1)
+    assert t["table1"]["ours w/o refinement"]["prismatic"] == 0.0 and t["table1"]["ours"]["prismatic"] == 1.0
+    assert t["table1"]["ours w/o refinement"]["revolute_15"] == 0.5  # 20° yes, 10° no
+    assert t["table1"]["ours"]["revolute_15"] == 1.0 and t["table1"]["ours"]["revolute_30"] == 0.5  # 37°, 27°
+    assert t["discovery"] == {"true_parts": 4, "found": 2, "predicted": 3, "recall": 0.5, "precision": 2 / 3}
+    assert t["table2"]["ours"]["revolute_axis_deg_mean"] == 1.0 and t["table2"]["ours"]["iou"] == 0.9
+    md = benchmark_markdown(t, {"scenes": 2, "source": "test", "machine": "x", "minutes": 1.0, "command": "c"})
+    assert "| ours | 0.40 | 1.00 | 1.00 | 0.50 |" in md and "ScrewNet-style (paper)" in md
+
+
+def test_match_parts_by_segment_majority_and_errors():
+    scan = np.array([[0, 0, 0], [0, 0.01, 0], [1, 0, 0], [1, 0.01, 0]], float)
+    part_index = np.array([0, 0, -1, 1])
+    seg = lambda pts: DiscoveredPart(0, "revolute", np.array([0, 0, 1.0]), np.zeros(3), (0, 1),  # noqa: E731
+                                     np.asarray(pts, np.float32), np.asarray(pts, np.float32), 1.0, "geometry")
+    # the second segment is half on part 1 (enough), the third on nothing
+    assert match_parts([seg(scan[:2]), seg(scan[2:]), seg([[5, 5, 5]])], scan, part_index) == [0, 1, -1]
+    joint = JointSpec("j", 0, "o", "pantry", "revolute", np.array([0, 0, 1.0]), np.array([0.1, 0, 0]), 0, 1, "l", 0,
+                      np.array([0.3, 0, 0.5]))
+    row = part_errors(seg(scan[:2]), joint, diagonal=2.0)
+    assert row["axis_deg"] == pytest.approx(0.0) and row["pos_part_m"] == pytest.approx(0.1)
+    assert row["pos_part_norm"] == pytest.approx(0.05) and row["type_ok"]
