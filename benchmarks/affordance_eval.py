@@ -3,11 +3,13 @@
     python benchmarks/affordance_eval.py --models weights/affordance.pt weights/affordance_annotation.pt \
         --scenes 10 --out results/affordance_eval.json
 
-For every val scene (seeds never used in training): scan with the default pipeline settings, predict
+For every val scene (seeds never used in training): scan as ``houseditto run`` does (320×240 renders,
+2.5 cm voxels, the affordance training density), predict
 the affordance map, point NMS (score ≥ 0.5, 15 cm), pull every hotspot in the paper's three directions
 and count it a success when a part moved > 15° / 5 cm. NMS keeps points in descending score order, so
 the hotspots at a higher threshold are exactly the kept ones scoring above it: one set of pulls gives
-precision at every threshold. Also times inference on a 200k-point scan.
+precision at every threshold. Also times inference on a 200k-point scan (a dense 640×480 / 1.5 cm
+scan of the first val scene, cut to 200k points).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from houseditto.eval.hotspot_precision import judge_hotspots, precision
 from houseditto.io_utils import atomic_write_json
 from houseditto.pipeline.affordance_map import predict_affordance
 from houseditto.pipeline.hotspots import find_hotspots
+from houseditto.pipeline.system import SystemConfig
 from houseditto.sim.sensing import scan_scene
 from houseditto.sim.world import PyBulletWorld
 from houseditto.train.affordance import load_affordance_model
@@ -45,7 +48,7 @@ def main() -> None:
     for i in range(args.scenes):
         seed = split_seed("val", i)
         with tempfile.TemporaryDirectory() as tmp, PyBulletWorld(load_scene(write_apartment(seed, tmp))) as world:
-            scan = scan_scene(world)
+            scan = scan_scene(world, SystemConfig().scan)
             eyes = np.asarray(scan.meta["viewpoints"])
             for name, model in models.items():
                 t = time.perf_counter()
@@ -62,11 +65,13 @@ def main() -> None:
                 rec["parts"] += len(world.joints)
                 print(f"scene {seed}: {name:28s} {len(hotspots):3d} hotspots, precision {precision(outcomes):.2f}, "
                       f"inference {dt:.1f} s on {len(scan):,} points")
-            if timing is None and len(scan) >= 200_000:
-                sub = scan.subset(np.linspace(0, len(scan) - 1, 200_000).astype(int))
-                t = time.perf_counter()
-                predict_affordance(next(iter(models.values())), sub)
-                timing = time.perf_counter() - t
+            if timing is None:  # a dense scan (640×480, 1.5 cm) cut to 200k points, for the timing
+                dense = scan_scene(world)
+                if len(dense) >= 200_000:
+                    sub = dense.subset(np.linspace(0, len(dense) - 1, 200_000).astype(int))
+                    t = time.perf_counter()
+                    predict_affordance(next(iter(models.values())), sub)
+                    timing = time.perf_counter() - t
     rows = []
     print(f"\n{'model':30s} {'min score':>9s} {'hotspots':>9s} {'precision':>10s} {'parts moved':>12s}")
     for name, rec in per_model.items():

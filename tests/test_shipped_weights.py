@@ -1,4 +1,5 @@
-"""The shipped affordance weights, for real: hotspots on a small scan land on parts that open."""
+"""The shipped weights, for real: they load against their checksums, and the affordance model's
+hotspots on a small scan land on parts that open."""
 
 from __future__ import annotations
 
@@ -18,10 +19,18 @@ from houseditto.train.affordance import load_affordance_model
 WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
 
 
-@pytest.mark.parametrize("name", ["affordance.pt", "affordance_annotation.pt"])
-def test_shipped_weights_load_with_checksums(name):
+@pytest.mark.parametrize("name", ["affordance.pt", "affordance_static.pt", "affordance_annotation.pt"])
+def test_shipped_affordance_weights_load_with_checksums(name):
     model = load_affordance_model(WEIGHTS / name)
     assert sum(p.numel() for p in model.parameters()) > 500_000
+
+
+@pytest.mark.parametrize("variant", ["full", "no-heatmap", "screwnet"])
+def test_shipped_articulation_weights_load_with_checksums(variant):
+    from houseditto.train.articulation import load_articulation_model
+
+    model = load_articulation_model(WEIGHTS / f"articulation_{variant}.pt")
+    assert model.cfg.variant == variant and sum(p.numel() for p in model.parameters()) > 1_000_000
 
 
 def test_self_supervised_hotspots_open_parts_of_a_room(one_room_apartment):
