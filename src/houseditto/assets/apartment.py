@@ -326,7 +326,7 @@ def write_apartment(seed: int, out_dir: str | Path, n_rooms: int | None = None) 
 
 def write_object_scene(category: str, seed: int, out_dir: str | Path, with_floor: bool = True) -> Path:
     """The smallest scene: one object of ``category`` at the origin, front facing +x, standing (like
-    furniture in a home) against a wall, on a floor. ``scene.json`` declares the 3 m × 3 m room in
+    furniture in a home) 10 cm in front of a wall, on a floor. ``scene.json`` declares the 3 m × 3 m room in
     front of the wall, so scans use the room viewpoint grid as in apartments.
     ``with_floor=False``: the bare object (no floor, wall or room)."""
     model = build(category, seed, f"{category}_0")
@@ -336,7 +336,7 @@ def write_object_scene(category: str, seed: int, out_dir: str | Path, with_floor
     meta = {"generator": "houseditto.assets.apartment.write_object_scene", "seed": int(seed),
             "category": category}
     if with_floor:
-        back = float(lo[0]) - 0.002
+        back = float(lo[0]) - 0.1  # room behind for lids hinged at the back
         floor = Box((3.0, 3.0, 0.1), (back + 1.5, 0.0, -0.05), (0.55, 0.52, 0.5, 1.0))
         wall = Box((0.1, 3.0, 2.6), (back - 0.05, 0.0, 1.3), (0.93, 0.91, 0.87, 1.0))  # apartment walls
         structure = ArticulatedModel("structure", "structure", [Link("base", [floor, wall], mass_kg=1000.0)])

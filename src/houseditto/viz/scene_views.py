@@ -78,7 +78,7 @@ def write_twin_viewer(model, path: str | Path, title: str, info: dict[str, str] 
     arrows = []
     for p, colour in zip(model.parts, pal):
         name = f"part {p.id} ({p.joint_type})"
-        joint = LayerJoint(name, p.joint_type, tuple(p.axis), tuple(p.pivot), p.range[0], p.range[1])
+        joint = LayerJoint(f"part {p.id}", p.joint_type, tuple(p.axis), tuple(p.pivot), p.range[0], p.range[1])
         layers.append(CloudLayer(name, p.segment_xyz, np.tile(colour, (len(p.segment_xyz), 1)), joint=joint))
         arrows.append(Arrow(p.pivot, p.axis, 0.6 if p.joint_type == "revolute" else 0.4, tuple(colour),
                             f"{name}: axis {np.round(p.axis, 2).tolist()}"))
