@@ -134,3 +134,22 @@ def test_cloud_changed_needs_enough_moved_points():
     after = before.copy()
     after[:200] += [0.2, 0.0, 0.0]
     assert cloud_changed(before, after, ExploreConfig())
+
+
+def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_do_not():
+    from houseditto.pipeline.explore import find_same_part
+
+    def door(z0, z1, seed):
+        rng = np.random.default_rng(seed)
+        pts = np.stack([np.zeros(4000), rng.uniform(0.0, 0.5, 4000), rng.uniform(z0, z1, 4000)], 1)
+        return DiscoveredPart(seed, "revolute", np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, (z0 + z1) / 2]),
+                              (0.0, 1.0), pts.astype(np.float32), pts.astype(np.float32), 1.0, "geometry")
+
+    cfg = ExploreConfig()
+    low, high = door(0.0, 1.2, 0), door(1.0, 2.0, 1)  # one 2 m door, two crops sharing 0.2 m
+    assert find_same_part(high, [low], cfg) == 0
+    lower, upper = door(0.0, 1.0, 2), door(1.01, 2.0, 3)  # two doors on one hinge line, 1 cm apart
+    assert find_same_part(upper, [lower], cfg) is None
+    other_hinge = door(1.0, 2.0, 4)
+    other_hinge.pivot = np.array([0.0, 0.5, 1.5])  # the same surface band, but hinged on the other side
+    assert find_same_part(other_hinge, [low], cfg) is None  # 20% overlap is not enough without the same joint

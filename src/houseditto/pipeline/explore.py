@@ -43,6 +43,7 @@ class ExploreConfig:
     changed_points: int = 30
     skip_near_part_m: float = 0.04
     merge_overlap: float = 0.3
+    merge_overlap_same_joint: float = 0.1
     refine_rounds: int = 3
     refine_pull_m: float = 0.2
     converge_deg: float = 1.0
@@ -272,17 +273,50 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
                 parts[match] = merge_parts(parts[match], part)
         robot.reset()
         bar.set_postfix(tried=log.tried, parts=len(parts), skipped=log.skipped_on_part)
+    parts, merges = consolidate(parts, cfg)
+    log.merged += merges
     return parts, log
 
 
+def same_joint(a: DiscoveredPart, b: DiscoveredPart, angle_deg: float = 3.0, distance_m: float = 0.02) -> bool:
+    """Same joint type and axis line (revolute: within ``distance_m`` of each other at ``a``)."""
+    from houseditto.conventions import axis_position_error_at_part
+
+    if a.joint_type != b.joint_type or np.rad2deg(axis_angle_error(a.axis, b.axis)) > angle_deg:
+        return False
+    return a.joint_type == PRISMATIC or axis_position_error_at_part(a.centre, a.pivot, a.axis, b.pivot,
+                                                                    b.axis) <= distance_m
+
+
 def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
-    """Index of the found part ``part``'s segment overlaps by ≥ ``merge_overlap``, or None."""
-    best, best_overlap = None, cfg.merge_overlap
+    """Index of the found part that ``part`` is: its segment overlaps ``part``'s by ≥ ``merge_overlap``,
+    or by ≥ ``merge_overlap_same_joint`` with the same joint (a tall door seen in two crops); or None.
+    (Stacked doors on one hinge line share only their edge rows, ~2% of a segment.)"""
+    best, best_overlap = None, 0.0
     for i, other in enumerate(parts):
         overlap = float(near_segments(part.segment_xyz, [other], cfg.changed_m).mean())
-        if overlap >= best_overlap:
+        enough = cfg.merge_overlap_same_joint if same_joint(part, other) else cfg.merge_overlap
+        if overlap >= enough and overlap > best_overlap:
             best, best_overlap = i, overlap
     return best
+
+
+def consolidate(parts: list[DiscoveredPart], cfg: ExploreConfig) -> tuple[list[DiscoveredPart], int]:
+    """Merge until no two parts are one (a merge grows a segment, which can make it overlap a part
+    found earlier); parts renumbered in order. Returns (parts, merges done)."""
+    from dataclasses import replace
+
+    parts, merges = list(parts), 0
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(parts) - 1, 0, -1):
+            j = find_same_part(parts[i], parts[:i], cfg)
+            if j is not None:
+                parts[j] = merge_parts(parts[j], parts.pop(i))
+                merges, changed = merges + 1, True
+                break
+    return [replace(p, id=k) for k, p in enumerate(parts)], merges
 
 
 def merge_parts(a: DiscoveredPart, b: DiscoveredPart) -> DiscoveredPart:

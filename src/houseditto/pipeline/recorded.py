@@ -76,13 +76,7 @@ def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
 def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_overlap: float = 0.3):
     """One :class:`DiscoveredPart` per moved part (interactions of one part merged)."""
     from houseditto.conventions import REVOLUTE, closest_point_on_line, unit
-    from houseditto.pipeline.explore import (
-        ExploreConfig,
-        find_same_part,
-        interaction_record,
-        merge_parts,
-        orient_opening,
-    )
+    from houseditto.pipeline.explore import ExploreConfig, consolidate, interaction_record, orient_opening
     from houseditto.pipeline.scene_model import DiscoveredPart
 
     cfg = ExploreConfig(merge_overlap=merge_overlap)
@@ -101,9 +95,5 @@ def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_
                               seg.astype(np.float32), opened.astype(np.float32), float(est.state), est.source,
                               interactions=[interaction_record(est, rec.contact_before, np.zeros(3), direction,
                                                                 rec.contact_before, rec.contact_after)])
-        match = find_same_part(part, parts, cfg)
-        if match is None:
-            parts.append(part)
-        else:
-            parts[match] = merge_parts(parts[match], part)
-    return parts
+        parts.append(part)
+    return consolidate(parts, cfg)[0]
