@@ -184,7 +184,7 @@ def _cmd_eval(args) -> int:
     from houseditto.eval.benchmark import run_benchmark
 
     out = Path(args.out)
-    command = "houseditto eval " + " ".join(shlex.quote(a) for a in args.argv)
+    command = "houseditto " + " ".join(shlex.quote(a) for a in args.argv)
     with tempfile.TemporaryDirectory(prefix="hd_eval_") as tmp:
         if args.scenes_dir:
             root = Path(args.scenes_dir)

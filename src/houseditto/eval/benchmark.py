@@ -5,11 +5,13 @@ Per scene (resumable: one JSON per scene under ``OUT/scenes/``):
 * **Ours** — the full system (:func:`houseditto.pipeline.explore.explore_hotspots`) on the scan, the
   robot and the estimator wrapped so that every pull's simulator truth and every estimate's inputs
   are recorded (the system itself never sees truth).
-* **Table I** (interaction): precision = fraction of tried hotspots whose pulls moved a part (truth:
-  > 15° / 5 cm); coverage = fraction of the scene's movable parts opened — prismatic > 5 cm, revolute
-  > 15° and > 30° — by the exploration pulls alone (*ours w/o refinement*) or including refinement
-  (*ours*). The *annotation-style* affordance baseline pulls its own hotspots (same NMS, same number of
-  tries as ours, no refinement).
+* **Table I** (interaction): precision = fraction of an affordance model's first N NMS hotspots whose
+  pulls (three directions, from the scanned state) moved a part (truth: > 15° / 5 cm), N = the number
+  of hotspots ours tried — the same N for ours and the *annotation-style* baseline (ours' own loop
+  skips hotspots on parts it has found, so its hit rate, also recorded, is lower by design);
+  coverage = fraction of the scene's movable parts opened — prismatic > 5 cm, revolute > 15° and
+  > 30° — by ours' exploration pulls alone (*ours w/o refinement*), including refinement (*ours*),
+  or by the baseline's hotspot pulls.
 * **Table II** (articulation), on every exploration interaction of ours (the same clouds for every
   method): ScrewNet-style, w/o heatmaps and ours w/o refinement (each network + geometric stage),
   and the classical geometric fit alone; *ours* = the refined part estimates, matched to the true
@@ -105,15 +107,16 @@ def score_interaction(est, truth, before, after) -> dict:
     return row
 
 
-def annotation_table_one(robot, scan, cfg: BenchmarkConfig, n_tries: int) -> dict:
-    """Tried hotspots, hits and per-joint openings of the annotation-style affordance's hotspots
-    (pulled like ours, no refinement), with the same number of tries as ours."""
+def hotspot_pulls(robot, scan, cfg: BenchmarkConfig, n_tries: int, weights: str) -> dict:
+    """Tried hotspots, hits and per-joint openings of an affordance model's first ``n_tries`` NMS
+    hotspots, each pulled from the scanned state in the three directions (no skipping, no refinement):
+    the model's hotspot precision, comparable between models."""
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.sim.gripper import pull_directions
     from houseditto.train.affordance import load_affordance_model
 
-    model = load_affordance_model(cfg.annotation_weights)
+    model = load_affordance_model(weights)
     scores = predict_affordance(model, scan, cfg.system.block)
     hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.system.explore.nms)
     joints, ex = robot.world.joints, cfg.system.explore
@@ -172,7 +175,9 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
                 if i < n_explore:
                     open_explore = np.maximum(open_explore, reached)
             hits += any((np.abs(d) > thresh).any() for _, d in e["pulls"][:n_explore])
-        annotation = annotation_table_one(sim, scan, cfg, max(log.tried, 1))
+        n = max(log.tried, 1)
+        annotation = hotspot_pulls(sim, scan, cfg, n, cfg.annotation_weights)
+        own = hotspot_pulls(sim, scan, cfg, n, s.affordance_weights)
         methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
                    "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
                                                               s.n_points),
@@ -194,7 +199,8 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         match = match_scene(parts, scan.xyz, scan.truth)
     return {"scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],
-            "ours": {"tried": log.tried, "hits": hits, "open_explore": open_explore.tolist(),
+            "ours": {"tried": own["tried"], "hits": own["hits"], "loop_tried": log.tried, "loop_hits": hits,
+                     "open_explore": open_explore.tolist(),
                      "open_all": open_all.tolist(), "match": {k: v for k, v in match.items() if k != "matches"}},
             "annotation": annotation, "table2": rows, "seconds": time.perf_counter() - t0}
 

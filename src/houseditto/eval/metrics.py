@@ -5,7 +5,7 @@
 * ``pos_line_m``: revolute line-to-line distance (Ditto's measure); ``pos_part_m``: distance from the
   point of the true axis nearest the part's centre to the predicted line (what a user sees).
 * ``state_err``: |predicted − true| state change, degrees (revolute) or metres (prismatic), compared
-  in the canonical sign (axis flipped so the true change is positive).
+  in the canonical sign (axis flipped so the true change is positive); only when the type is right.
 * ``type_ok``: joint type correct.
 """
 
@@ -42,9 +42,9 @@ def joint_errors(est: JointEstimate, joint_type: str, axis, pivot, state: float,
     if joint_type == REVOLUTE:
         out["pos_line_m"] = line_line_distance(pivot, axis, est.pivot, aligned)
         out["pos_part_m"] = axis_position_error_at_part(part_centre, pivot, axis, est.pivot, aligned)
-        out["state_err"] = float(np.rad2deg(abs(pred_state - state)))
-    else:
-        out["state_err"] = float(abs(pred_state - state))
+    if est.joint_type == joint_type:  # a state in the other type's unit is no state error (type_ok counts it)
+        out["state_err"] = float(np.rad2deg(abs(pred_state - state)) if joint_type == REVOLUTE
+                                 else abs(pred_state - state))
     return out
 
 

@@ -39,6 +39,7 @@ class GeometryConfig:
     margin_m: float = 0.005
     inlier_m: float = 0.015
     link_m: float = 0.025
+    early_inliers: float = 0.95
 
 
 def consensus(xyz_before: np.ndarray, xyz_after: np.ndarray, out: dict, variant: str = "full") -> JointEstimate:
@@ -178,7 +179,8 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     motion that explains most of the scene (:func:`explained_fraction`; near-ties go to the smaller
     rotation) re-segments both clouds (:func:`motion_segmentation`) and ICP of the mobile before
     points onto the mobile after points refines it (twice, re-segmenting in between). The candidate
-    whose refined motion explains most wins. Returns (fit, mobile_before, mobile_after), or None
+    whose refined motion explains most wins; a first candidate whose refined fit has ≥ ``early_inliers``
+    inliers ends the search (candidates are tried in order). Returns (fit, mobile_before, mobile_after), or None
     without a usable candidate set.
     """
     from scipy.spatial import cKDTree
@@ -211,6 +213,8 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
             r, t = fit.rotation, fit.translation
         if fit is not None:
             results.append((score(r, t), -fit.rmse_m, fit))
+            if fit.inlier_ratio >= cfg.early_inliers and fit.rmse_m <= cfg.max_rmse_m:
+                break  # a clean fit of the first candidate: the others cannot do much better
     if not results:
         return None
     fit = max(results, key=lambda x: x[:2])[2]
