@@ -153,13 +153,16 @@ def _changed(a: JointEstimate, b: JointEstimate, centre, cfg: ExploreConfig) -> 
 
 def _consensus_round(estimates: list[JointEstimate], centre, agree_deg: float = 5.0) -> JointEstimate:
     """One joint from several rounds: those whose axis lies within ``agree_deg`` of the medoid axis
-    (closest to all others) are averaged, each weighted by the motion it saw (a screw's error shrinks
-    with the motion): axis = weighted mean of the sign-aligned axes, pivot = weighted mean of their
-    axis points nearest ``centre``. Type and the other fields come from the largest-motion round."""
+    (closest to all others; on a tie the cleanest fit) are averaged, each weighted by the motion it
+    saw (a screw's error shrinks with the motion): axis = weighted mean of the sign-aligned axes,
+    pivot = weighted mean of their axis points nearest ``centre``. Type and the other fields come
+    from the largest-motion round."""
     from dataclasses import replace
 
     cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
-    medoid = estimates[int(np.argmin(cost))]
+    # two rounds that disagree tie on cost: the cleaner fit (more inliers, then less residual) decides
+    medoid = min(zip(cost, estimates), key=lambda ce: (round(ce[0], 6), -ce[1].fit_inlier_ratio,
+                                                       ce[1].fit_rmse_m))[1]
     agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= agree_deg]
     best = max(agree, key=lambda e: e.state)
     w = np.array([max(e.state, 1e-6) for e in agree])
