@@ -11,9 +11,8 @@ axis, pull along ``u × r`` (prismatic: along ``u``), observe, re-estimate — u
 pull that cannot move the contact ``limit_m`` means the part is at its limit (recorded).
 
 The final joint of a part comes from the rounds whose geometric fit was accepted: those whose axis
-agrees (≤ 5°) with the medoid axis are averaged, weighted by the motion each saw — one bad round
-among three does not decide, and small motions (poorly conditioned) count little; without an
-accepted fit, the last round's.
+agrees (≤ 5°) with the medoid axis are averaged — one bad round among three does not decide, and
+of two that disagree the later one does; without an accepted fit, the last round's.
 The loop stops after ``patience`` tried hotspots in a row found no new part. The scene is reset
 to its scanned state after every hotspot (:class:`SimRobot`).
 """
@@ -153,19 +152,19 @@ def _changed(a: JointEstimate, b: JointEstimate, centre, cfg: ExploreConfig) -> 
 
 def _consensus_round(estimates: list[JointEstimate], centre, agree_deg: float = 5.0) -> JointEstimate:
     """One joint from several rounds: those whose axis lies within ``agree_deg`` of the medoid axis
-    (closest to all others; on a tie the cleanest fit) are averaged, each weighted by the motion it
-    saw (a screw's error shrinks with the motion): axis = weighted mean of the sign-aligned axes,
-    pivot = weighted mean of their axis points nearest ``centre``. Type and the other fields come
-    from the largest-motion round."""
+    (closest to all others; on a tie the later round) are averaged: axis = mean of the sign-aligned
+    axes, pivot = mean of their axis points nearest ``centre``. (Weighting by the motion seen was
+    worse: the largest pulls swing the part out of the cameras' view and tilt most often.) Type and
+    the other fields come from the largest-motion round."""
     from dataclasses import replace
 
     cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
-    # two rounds that disagree tie on cost: the cleaner fit (more inliers, then less residual) decides
-    medoid = min(zip(cost, estimates), key=lambda ce: (round(ce[0], 6), -ce[1].fit_inlier_ratio,
-                                                       ce[1].fit_rmse_m))[1]
+    # two rounds that disagree tie on cost: the later one decides (it started from a part already
+    # open and grasped where the estimate said; the first, largest pulls tilt most often)
+    medoid = min(zip(cost, range(len(estimates)), estimates), key=lambda c: (round(c[0], 6), -c[1]))[2]
     agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= agree_deg]
     best = max(agree, key=lambda e: e.state)
-    w = np.array([max(e.state, 1e-6) for e in agree])
+    w = np.ones(len(agree))
     axes = np.array([e.axis * np.sign(np.dot(e.axis, best.axis) + 1e-12) for e in agree])
     axis = unit(w @ axes)
     pivots = np.array([closest_point_on_line(centre, e.pivot, e.axis) for e in agree])
