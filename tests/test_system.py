@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -118,6 +119,7 @@ def test_recorded_input_errors_name_the_file(tmp_path):
 
 
 def test_cli_run_needs_both_scan_and_interactions(tmp_path):
-    r = subprocess.run(["houseditto", "run", "--scan", str(EXAMPLE / "scan.ply"), "--out", str(tmp_path)],
+    r = subprocess.run([sys.executable, "-m", "houseditto.cli", "run", "--scan", str(EXAMPLE / "scan.ply"),
+                        "--out", str(tmp_path)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "go together" in r.stderr and "Traceback" not in r.stderr
