@@ -56,7 +56,7 @@ class ExploreConfig:
 
 @dataclass
 class ExploreLog:
-    """Counts of what happened; ``attempts`` lists (hotspot index, success, direction or None)."""
+    """Counts of what happened; ``new_part_at`` lists the tried-hotspot count at each new part."""
 
     tried: int = 0
     succeeded: int = 0
@@ -66,7 +66,6 @@ class ExploreLog:
     pulls: int = 0
     new_part_at: list = field(default_factory=list)
     stopped_early: bool = False
-    attempts: list = field(default_factory=list)
 
     @property
     def precision(self) -> float:
@@ -236,7 +235,7 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
     parts: list[DiscoveredPart] = []
     log = ExploreLog()
     bar = tqdm(hotspots, desc="interact", unit="hotspot", disable=not progress)
-    for k, h in enumerate(bar):
+    for h in bar:
         if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
             break
         if cfg.patience and log.tried - (log.new_part_at[-1] if log.new_part_at else 0) >= cfg.patience:
@@ -260,7 +259,6 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
                 if cloud_changed(before.xyz, after.xyz, cfg):
                     moved = (name, obs, after)
                 break
-        log.attempts.append((k, moved is not None, moved[0] if moved else None))
         if moved is not None:
             log.succeeded += 1
             name, obs, after = moved
