@@ -110,8 +110,9 @@ def _refinement_grasp(est: JointEstimate, before_xyz: np.ndarray, after_xyz: np.
                       contact) -> tuple[int, np.ndarray] | None:
     """(index into ``after_xyz``, pull direction) for the next round, or None without mobile points.
 
-    Only mobile points that the estimated motion maps back onto a mobile point of the before cloud
-    (within 1.5 cm) qualify: interior surfaces revealed by the opening are not the part.
+    Mobile points that the estimated motion maps back onto a mobile point of the before cloud (within
+    1.5 cm) are preferred: interior surfaces revealed by the opening are not the part. When fewer than
+    10 qualify (a poor first estimate), any mobile point does — a new round is how it gets better.
 
     Revolute: the predicted-mobile point ~85% of the part's reach from the estimated axis, near
     mid-height, pulled along ``u × r``; prismatic: the mobile point nearest the last contact, along ``u``."""
@@ -124,7 +125,8 @@ def _refinement_grasp(est: JointEstimate, before_xyz: np.ndarray, after_xyz: np.
     r, t = motion_of(est)
     mobile = np.flatnonzero(est.mobile_after)
     back = (after_xyz[mobile].astype(np.float64) - t) @ r
-    mobile = mobile[cKDTree(before_xyz[est.mobile_before]).query(back)[0] < 0.015]
+    consistent = mobile[cKDTree(before_xyz[est.mobile_before]).query(back)[0] < 0.015]
+    mobile = consistent if len(consistent) >= 10 else mobile  # a poor estimate maps little back: grasp anyway
     if len(mobile) < 10:
         return None
     pts = after_xyz[mobile].astype(np.float64)
@@ -196,6 +198,13 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
         n = unit(motion_of(est)[0] @ n)
         before_r = robot.observe(p, n)
         obs_r = robot.pull(p, n, pull_dir, cfg.refine_pull_m)
+        if not obs_r.grasped and after.meta.get("camera_eyes"):
+            # a poor estimate carries the normal off the front: fit one to the cloud there and retry
+            from houseditto.geometry import estimate_normals
+
+            n = estimate_normals(after.xyz, np.asarray(after.meta["camera_eyes"]), at=np.array([idx]))[0]
+            before_r = robot.observe(p, n)
+            obs_r = robot.pull(p, n, pull_dir, cfg.refine_pull_m)
         if not obs_r.grasped:
             break
         if obs_r.gripper_displacement_m < cfg.limit_m:
