@@ -107,18 +107,22 @@ def score_interaction(est, truth, before, after) -> dict:
     return row
 
 
-def hotspot_pulls(robot, scan, cfg: BenchmarkConfig, n_tries: int, weights: str) -> dict:
-    """Tried hotspots, hits and per-joint openings of an affordance model's first ``n_tries`` NMS
-    hotspots, each pulled from the scanned state in the three directions (no skipping, no refinement):
-    the model's hotspot precision, comparable between models."""
+def model_hotspots(scan, weights: str, cfg: BenchmarkConfig) -> list:
+    """An affordance model's NMS hotspots on ``scan``."""
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
-    from houseditto.sim.gripper import pull_directions
     from houseditto.train.affordance import load_affordance_model
 
-    model = load_affordance_model(weights)
-    scores = predict_affordance(model, scan, cfg.system.block)
-    hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.system.explore.nms)
+    scores = predict_affordance(load_affordance_model(weights), scan, cfg.system.block)
+    return find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.system.explore.nms)
+
+
+def hotspot_pulls(robot, hotspots, cfg: BenchmarkConfig, n_tries: int) -> dict:
+    """Tried hotspots, hits and per-joint openings of the first ``n_tries`` ``hotspots``, each pulled
+    from the scanned state in the three directions (no skipping, no refinement): the affordance
+    model's hotspot precision, comparable between models."""
+    from houseditto.sim.gripper import pull_directions
+
     joints, ex = robot.world.joints, cfg.system.explore
     best, hits = np.zeros(len(joints)), 0
     robot.reset()
@@ -143,14 +147,11 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     """Everything the tables need from one scene (see module docstring)."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.eval.scene_match import evaluate_scene as match_scene
-    from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.aggregate import geometric_only
     from houseditto.pipeline.articulation import ArticulationEstimator
     from houseditto.pipeline.explore import explore_hotspots
-    from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.pipeline.robot import SimRobot
     from houseditto.pipeline.system import load_estimator
-    from houseditto.train.affordance import load_affordance_model
     from houseditto.train.articulation import load_articulation_model
 
     s = cfg.system
@@ -159,8 +160,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     with SimRobot(scene, s.scan, s.observe, seed=s.seed) as sim:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
-        scores = predict_affordance(load_affordance_model(s.affordance_weights), scan, s.block)
-        hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), s.explore.nms)
+        hotspots = model_hotspots(scan, s.affordance_weights, cfg)
         robot = RecordingRobot(sim)
         ours = load_estimator(s)
         parts, log = explore_hotspots(robot, hotspots, robot.wrap(ours), s.explore)
@@ -176,8 +176,8 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
                     open_explore = np.maximum(open_explore, reached)
             hits += any((np.abs(d) > thresh).any() for _, d in e["pulls"][:n_explore])
         n = max(log.tried, 1)
-        annotation = hotspot_pulls(sim, scan, cfg, n, cfg.annotation_weights)
-        own = hotspot_pulls(sim, scan, cfg, n, s.affordance_weights)
+        annotation = hotspot_pulls(sim, model_hotspots(scan, cfg.annotation_weights, cfg), cfg, n)
+        own = hotspot_pulls(sim, hotspots, cfg, n)
         methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
                    "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
                                                               s.n_points),

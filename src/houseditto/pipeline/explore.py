@@ -151,6 +151,13 @@ def _changed(a: JointEstimate, b: JointEstimate, centre, cfg: ExploreConfig) -> 
     return float(np.linalg.norm(pa - pb)) >= cfg.converge_m
 
 
+def mobile_segment(est: JointEstimate, xyz: np.ndarray, contact, mask: np.ndarray | None = None) -> np.ndarray:
+    """The points of ``xyz`` an estimate calls mobile (``mask``, default ``est.mobile_before``); with
+    fewer than 10, those within 5 cm of the contact."""
+    mask = est.mobile_before if mask is None else mask
+    return xyz[mask] if mask.sum() >= 10 else xyz[np.linalg.norm(xyz - np.asarray(contact), axis=1) < 0.05]
+
+
 def _consensus_round(estimates: list[JointEstimate], centre, agree_deg: float = 5.0) -> JointEstimate:
     """One joint from several rounds: those whose axis lies within ``agree_deg`` of the medoid axis
     (closest to all others; on a tie the later round) are averaged: axis = mean of the sign-aligned
@@ -182,8 +189,7 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
 
     est = orient_opening(estimator.estimate(before.xyz, before.rgb, after.xyz, after.rgb, obs.contact_before,
                                             obs.contact_after, point), obs.contact_before, obs.contact_after)
-    segment = before.xyz[est.mobile_before] if est.mobile_before.sum() >= 10 else before.xyz[
-        np.linalg.norm(before.xyz - obs.contact_before, axis=1) < 0.05]
+    segment = mobile_segment(est, before.xyz, obs.contact_before)
     rounds = [(est, obs)]
     records = [interaction_record(est, point, normal, direction, obs.contact_before, obs.contact_after)]
     at_limit = False

@@ -76,7 +76,13 @@ def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
 def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_overlap: float = 0.3):
     """One :class:`DiscoveredPart` per moved part (interactions of one part merged)."""
     from houseditto.conventions import REVOLUTE, closest_point_on_line, unit
-    from houseditto.pipeline.explore import ExploreConfig, consolidate, interaction_record, orient_opening
+    from houseditto.pipeline.explore import (
+        ExploreConfig,
+        consolidate,
+        interaction_record,
+        mobile_segment,
+        orient_opening,
+    )
     from houseditto.pipeline.scene_model import DiscoveredPart
 
     cfg = ExploreConfig(merge_overlap=merge_overlap)
@@ -85,8 +91,7 @@ def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_
         b, a = rec.before, rec.after
         est = orient_opening(estimator.estimate(b.xyz, b.rgb, a.xyz, a.rgb, rec.contact_before, rec.contact_after,
                                                 rec.contact_before), rec.contact_before, rec.contact_after)
-        seg = b.xyz[est.mobile_before] if est.mobile_before.sum() >= 10 else b.xyz[
-            np.linalg.norm(b.xyz - rec.contact_before, axis=1) < 0.05]
+        seg = mobile_segment(est, b.xyz, rec.contact_before)
         opened = a.xyz[est.mobile_after] if est.mobile_after.any() else seg
         centre = seg.mean(axis=0).astype(np.float64)
         pivot = closest_point_on_line(centre, est.pivot, est.axis) if est.joint_type == REVOLUTE else centre
