@@ -60,3 +60,29 @@ def test_match_parts_by_segment_majority_and_errors():
     row = part_errors(seg(scan[:2]), joint, diagonal=2.0)
     assert row["axis_deg"] == pytest.approx(0.0) and row["pos_part_m"] == pytest.approx(0.1)
     assert row["pos_part_norm"] == pytest.approx(0.05) and row["type_ok"]
+
+
+def test_eval_runs_scenes_in_two_workers_and_resumes(object_scene_factory, tmp_path):
+    """The benchmark end to end on two one-object scenes, two worker processes; a rerun resumes."""
+    import json
+    import time
+    from dataclasses import replace
+
+    from houseditto.eval.benchmark import BenchmarkConfig, run_benchmark
+    from houseditto.pipeline.system import SystemConfig
+
+    fast = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=15, patience=8))
+    cfg = BenchmarkConfig(system=fast)
+    scenes = [object_scene_factory("base_cabinet", 0), object_scene_factory("wall_cabinet", 0)]
+    t = run_benchmark(scenes, tmp_path, cfg, command="test", progress=False, workers=2)
+    d = t["discovery"]
+    assert d["true_parts"] >= 4 and d["recall"] >= 0.75, d
+    t1 = t["table1"]
+    assert 0.5 <= t1["ours"]["precision"] <= 1.0 and t1["ours"]["revolute_30"] >= t1["ours w/o refinement"]["revolute_30"]
+    assert t["table2"]["ours"]["revolute_axis_deg_mean"] < 3.0, t["table2"]["ours"]
+    files = sorted((tmp_path / "benchmark_scenes").glob("*.json"))
+    assert len(files) == 2 and all(json.loads(f.read_text())["seconds"] > 0 for f in files)
+    assert "Table I" in (tmp_path / "benchmark.md").read_text()
+    start = time.perf_counter()
+    again = run_benchmark(scenes, tmp_path, cfg, command="test", progress=False, workers=2)
+    assert time.perf_counter() - start < 10 and again["table1"] == t1

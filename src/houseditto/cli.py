@@ -201,7 +201,7 @@ def _cmd_eval(args) -> int:
                 paths.append(write_apartment(seed, Path(tmp) / f"{args.split}_{i:03d}"))
                 parts += sum(len([j for j in p.model.joints if j.movable]) for p in generate_apartment(seed)[1])
                 i += 1
-        run_benchmark(paths, out, command=command, progress=not args.quiet)
+        run_benchmark(paths, out, command=command, progress=not args.quiet, workers=args.workers)
     if not args.quiet:
         print((out / "benchmark.md").read_text())
     return 0
@@ -329,6 +329,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scenes", type=int, default=0, help="number of scenes (default: enough for --min-parts)")
     s.add_argument("--min-parts", type=int, default=300, help="movable parts to cover (default 300)")
     s.add_argument("--scenes-dir", default=None, help="a folder of scene.json folders instead of --split")
+    s.add_argument("--workers", type=int, default=2, help="scenes evaluated at once, one process and one "
+                   "thread each (default 2)")
     s.add_argument("--out", default="results", help="writes OUT/benchmark.md, OUT/benchmark.json and per-scene "
                    "results in OUT/benchmark_scenes/ (rerun to resume)")
     s.set_defaults(func=_cmd_eval)

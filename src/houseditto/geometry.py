@@ -37,12 +37,15 @@ class IcpResult:
 
 
 def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: int = 50, trim: float = 0.2,
-        inlier_m: float = 0.01, tol_m: float = 1e-6, anchor: tuple | None = None, tree=None) -> IcpResult:
+        inlier_m: float = 0.01, tol_m: float = 1e-6, anchor: tuple | None = None, tree=None,
+        rotate: bool = True) -> IcpResult:
     """Trimmed point-to-point ICP (the worst ``trim`` fraction of pairs dropped each iteration).
 
     ``anchor = (a_src (3,), a_dst (3,), weight)`` adds one known correspondence (e.g. the gripper's
     contact point before and after a pull) carrying ``weight`` of the total weight; it pins the
     in-plane sliding that flat fronts otherwise allow. ``tree``: a prebuilt ``cKDTree(dst)``.
+    ``rotate=False`` keeps ``init_r`` and fits the translation alone (a prismatic hypothesis: Kabsch
+    on the pairs of a flat symmetric panel can jump to the 180° flip that maps it onto itself).
     """
     from scipy.spatial import cKDTree
 
@@ -63,7 +66,10 @@ def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: 
             a = np.vstack([a, anchor[0]])
             b = np.vstack([b, anchor[1]])
             w = np.append(w, anchor[2] / (1.0 - anchor[2]) * len(w))
-        r, t = kabsch(a, b, w)
+        if rotate:
+            r, t = kabsch(a, b, w)
+        else:
+            t = (w / w.sum()) @ (b - a @ r.T)
         err = float(np.sqrt(np.mean(dist[order] ** 2)))
         if abs(prev - err) < tol_m:
             break

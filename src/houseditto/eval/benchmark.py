@@ -271,8 +271,10 @@ def _f(v, fmt="{:.2f}") -> str:
 
 def benchmark_markdown(t: dict, meta: dict) -> str:
     lines = ["# houseditto benchmark: the paper's Tables I and II", "",
-             f"Scenes: {meta['scenes']} ({meta['source']}), {t['discovery']['true_parts']} movable parts; "
-             f"{meta['minutes']:.1f} min on {meta['machine']}. Command: `{meta['command']}`.", "",
+             f"Scenes: {meta['scenes']}, {t['discovery']['true_parts']} movable parts; {meta['minutes']:.1f} min "
+             f"wall clock this run ({meta.get('workers', 1)} worker(s); {meta.get('scene_minutes', 0.0):.1f} "
+             f"scene-minutes in all, resumed scenes included) on {meta['machine']}. Command: "
+             f"`{meta['command']}`.", "",
              "## Table I — interaction", "",
              "| method | precision | coverage prismatic | revolute > 15° | revolute > 30° |", "|---|---|---|---|---|"]
     for name, r in t["table1"].items():
@@ -306,11 +308,26 @@ def benchmark_markdown(t: dict, meta: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _evaluate_to(path, f, cfg: BenchmarkConfig, one_thread: bool) -> dict:
+    """One scene evaluated and written to ``f`` (atomically); a worker process computes with
+    ``one_thread`` so that workers do not oversubscribe the cores."""
+    import torch
+
+    if one_thread:
+        torch.set_num_threads(1)
+    r = evaluate_scene(path, cfg)
+    atomic_write_json(f, r)
+    return r
+
+
 def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig = BenchmarkConfig(),
-                  command: str = "", progress: bool = True) -> dict:
+                  command: str = "", progress: bool = True, workers: int = 1) -> dict:
     """Evaluate every scene (resumable: ``out_dir/benchmark_scenes/NNN.json``, keyed by the scene's
-    name), write ``benchmark.json`` and ``benchmark.md`` in ``out_dir``; returns the tables."""
+    name; ``workers`` scenes at a time in separate processes), write ``benchmark.json`` and
+    ``benchmark.md`` in ``out_dir``; returns the tables."""
     import platform
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
 
     from tqdm import tqdm
 
@@ -319,20 +336,32 @@ def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig =
 
     out = Path(out_dir)
     (out / "benchmark_scenes").mkdir(parents=True, exist_ok=True)
-    results, t0 = [], time.perf_counter()
-    bar = tqdm(scene_paths, desc="eval", unit="scene", disable=not progress)
-    for i, path in enumerate(bar):
+    results: dict[int, dict] = {}
+    todo = []
+    t0 = time.perf_counter()
+    for i, path in enumerate(scene_paths):
         f = out / "benchmark_scenes" / f"{i:03d}.json"
         if f.exists() and json.loads(f.read_text()).get("scene") == load_scene(path).name:
-            results.append(json.loads(f.read_text()))
-            continue
-        r = evaluate_scene(path, cfg)
-        atomic_write_json(f, r)
-        results.append(r)
-        bar.set_postfix(parts=sum(len(x["parts"]) for x in results))
-    t = tables(results)
-    meta = {"scenes": len(results), "source": command or "scene list", "machine": platform.machine(),
-            "minutes": (time.perf_counter() - t0) / 60.0, "command": command}
+            results[i] = json.loads(f.read_text())
+        else:
+            todo.append((i, path, f))
+    bar = tqdm(total=len(scene_paths), initial=len(results), desc="eval", unit="scene", disable=not progress)
+    if workers > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(min(workers, len(todo)), mp_context=get_context("spawn")) as pool:
+            jobs = {pool.submit(_evaluate_to, path, f, cfg, True): i for i, path, f in todo}
+            for job in as_completed(jobs):
+                results[jobs[job]] = job.result()
+                bar.update()
+    else:
+        for i, path, f in todo:
+            results[i] = _evaluate_to(path, f, cfg, False)
+            bar.update()
+    bar.close()
+    ordered = [results[i] for i in sorted(results)]
+    t = tables(ordered)
+    meta = {"scenes": len(ordered), "source": command or "scene list", "machine": platform.machine(),
+            "minutes": (time.perf_counter() - t0) / 60.0, "workers": workers,
+            "scene_minutes": sum(r["seconds"] for r in ordered) / 60.0, "command": command}
     atomic_write_json(out / "benchmark.json", {**t, "meta": meta})
     atomic_write_text(out / "benchmark.md", benchmark_markdown(t, meta))
     return t

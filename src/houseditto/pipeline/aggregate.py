@@ -6,7 +6,7 @@ joint type by mean probability, axis by the median of sign-aligned unit vectors,
 of the points' predicted feet on the axis, state by the median.
 
 Geometric stage (:func:`refine_with_geometry`): contact-anchored multi-start ICP
-(:func:`houseditto.geometry.fit_part_motion`, seeded also by the network's motion) of two point
+(:func:`fit_moving_part`, seeded also by the network's motion) of two point
 sets — the points the network calls mobile, and the points that changed between the clouds (no
 counterpart within ``change_m``). The better fit (inliers, then residual) replaces the network's
 joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤ ``max_rmse_m`` — its motion
@@ -27,8 +27,11 @@ from houseditto.types import JointEstimate
 
 @dataclass(frozen=True)
 class GeometryConfig:
-    """Fit acceptance (``min_inliers``, ``max_rmse_m``), change detection (``change_m``, ``reach_m``
-    from the contact), motion re-segmentation ``margin_m``; metres, degrees."""
+    """Fit acceptance (``min_inliers``, ``max_rmse_m``), change detection and fitting (``change_m``,
+    ``reach_m`` from the contact; the fitted motion's final segmentation reaches ``segment_reach_m``:
+    a room door is taller than the neighbourhood worth fitting), motion re-segmentation ``margin_m`` (and
+    ``thin_front_m``, :func:`sliding_extension`), the floor band (``floor_m`` above the
+    cloud's lowest percentile, when it holds ``floor_min_fraction`` of the points); metres, degrees."""
 
     min_inliers: float = 0.7
     max_rmse_m: float = 0.008
@@ -36,10 +39,14 @@ class GeometryConfig:
     min_points: int = 30
     change_m: float = 0.02
     reach_m: float = 0.8
+    segment_reach_m: float = 1.5
     margin_m: float = 0.005
     inlier_m: float = 0.015
     link_m: float = 0.025
     early_inliers: float = 0.95
+    floor_m: float = 0.015
+    floor_min_fraction: float = 0.05
+    thin_front_m: float = 0.2
 
 
 def consensus(xyz_before: np.ndarray, xyz_after: np.ndarray, out: dict, variant: str = "full") -> JointEstimate:
@@ -90,6 +97,15 @@ def motion_of(est: JointEstimate) -> tuple[np.ndarray, np.ndarray]:
     return r, est.pivot - r @ est.pivot
 
 
+def off_floor(xyz: np.ndarray, cfg: GeometryConfig) -> np.ndarray:
+    """Points not on the floor (world z up). The floor never moves, but a part pulled over it hides
+    some of it, and moving floor points along the floor lands them on floor again: left in, the
+    floor reads as moving wherever an opened drawer or door covers it."""
+    z = xyz[:, 2]
+    band = z < np.quantile(z, 0.01) + cfg.floor_m
+    return ~band if band.mean() >= cfg.floor_min_fraction else np.ones(len(xyz), bool)
+
+
 def changed_points(b: np.ndarray, a: np.ndarray, c0, c1, cfg: GeometryConfig) -> tuple[np.ndarray, np.ndarray]:
     """Points (within ``reach_m`` of the contact) with no counterpart within ``change_m`` in the other
     cloud: what moved, seen without a network."""
@@ -97,54 +113,141 @@ def changed_points(b: np.ndarray, a: np.ndarray, c0, c1, cfg: GeometryConfig) ->
 
     def side(src, dst, contact):
         out = np.zeros(len(src), bool)
-        near = np.flatnonzero(np.linalg.norm(src - contact, axis=1) < cfg.reach_m)
+        near = np.flatnonzero((np.linalg.norm(src - contact, axis=1) < cfg.reach_m) & off_floor(src, cfg))
         out[near] = cKDTree(dst).query(src[near], distance_upper_bound=cfg.change_m)[0] > cfg.change_m
         return out
 
     return side(b, a, c0), side(a, b, c1)
 
 
-def contact_component(xyz: np.ndarray, mask: np.ndarray, contact, link_m: float) -> np.ndarray:
-    """The part of ``mask`` connected (through masked points ≤ ``link_m`` apart) to the masked point
-    nearest ``contact`` — the part the gripper held is one piece; occlusion artefacts elsewhere are not."""
+def _components(pts: np.ndarray, link_m: float):
+    """Connected-component labels of ``pts`` (points ≤ ``link_m`` apart are linked) and their tree."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(link_m, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
+    return connected_components(graph, directed=False)[1], tree
+
+
+def contact_component(xyz: np.ndarray, mask: np.ndarray, contact, link_m: float) -> np.ndarray:
+    """The part of ``mask`` connected (through masked points ≤ ``link_m`` apart) to the masked point
+    nearest ``contact`` — the part the gripper held is one piece; occlusion artefacts elsewhere are not."""
     idx = np.flatnonzero(mask)
     if len(idx) == 0:
         return mask
-    pts = xyz[idx]
-    tree = cKDTree(pts)
-    pairs = tree.query_pairs(link_m, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(idx), len(idx)))
-    _, labels = connected_components(graph, directed=False)
+    labels, tree = _components(xyz[idx], link_m)
     seed = tree.query(contact)[1]
     out = np.zeros_like(mask)
     out[idx[labels == labels[seed]]] = True
     return out
 
 
-def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarray, c0, c1,
-                        cfg: GeometryConfig, trees=None) -> tuple[np.ndarray, np.ndarray]:
-    """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
-    the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` of the
-    contact, and connected to the contact (:func:`contact_component`). ``trees``: prebuilt
-    ``(cKDTree(a), cKDTree(b))``."""
+def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, link_m: float,
+                        attach_m: float) -> np.ndarray:
+    """``core`` plus the pieces of ``extra`` (connected through ``link_m``) that come within
+    ``attach_m`` of ``core`` or of a piece already attached — a drawer's tray seen past the shadow
+    its front casts, in the pieces its own walls cut it into."""
     from scipy.spatial import cKDTree
 
+    idx = np.flatnonzero(extra & ~core)
+    if len(idx) == 0 or not core.any():
+        return core
+    labels, _ = _components(xyz[idx], link_m)
+    out, frontier = core.copy(), core.copy()
+    pending = np.ones(labels.max() + 1, bool)
+    while frontier.any() and pending.any():
+        gap = np.full(len(pending), np.inf)
+        np.minimum.at(gap, labels, cKDTree(xyz[frontier]).query(xyz[idx], distance_upper_bound=attach_m)[0])
+        new = pending & (gap <= attach_m)
+        pending &= ~new
+        frontier = np.zeros_like(core)
+        frontier[idx[new[labels]]] = True
+        out |= frontier
+    return out
+
+
+def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarray, c0, c1,
+                        cfg: GeometryConfig, trees=None, reach_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
+    the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` (default
+    ``cfg.reach_m``) of the contact, and connected to the contact (:func:`contact_component`); a translation extends the
+    masks with :func:`sliding_extension`. ``trees``: prebuilt ``(cKDTree(a), cKDTree(b))``."""
+    from scipy.spatial import cKDTree
+
+    from houseditto.geometry import rotation_angle
+
     tree_a, tree_b = trees if trees is not None else (cKDTree(a), cKDTree(b))
+    bound = 4 * cfg.inlier_m  # farther than this: neither explains the point
+    reach_m = cfg.reach_m if reach_m is None else reach_m
 
     def side(src, tree, moved, contact):
-        mob = np.zeros(len(src), bool)
-        near = np.flatnonzero(np.linalg.norm(src - contact, axis=1) < cfg.reach_m)
-        bound = 4 * cfg.inlier_m  # farther than this: neither explains the point
-        d_moved = tree.query(moved[near], distance_upper_bound=bound)[0]
-        d_still = tree.query(src[near], distance_upper_bound=bound)[0]
-        mob[near] = (d_moved < bound) & (d_moved + cfg.margin_m < d_still)
-        return contact_component(src, mob, contact, cfg.link_m)
+        near = np.flatnonzero((np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg))
+        d_moved, d_still = np.full(len(src), bound), np.full(len(src), bound)
+        d_moved[near] = tree.query(moved[near], distance_upper_bound=bound)[0]
+        d_still[near] = tree.query(src[near], distance_upper_bound=bound)[0]
+        d_moved, d_still = np.minimum(d_moved, bound), np.minimum(d_still, bound)
+        explained = np.zeros(len(src), bool)
+        explained[near] = (d_moved[near] < bound) & (d_moved[near] + cfg.margin_m < d_still[near])
+        core = contact_component(src, explained, contact, cfg.link_m)
+        return core, d_moved, d_still, near
 
-    return side(b, tree_a, b @ r.T + t, c0), side(a, tree_b, (a - t) @ r, c1)
+    sides = [side(b, tree_a, b @ r.T + t, c0), side(a, tree_b, (a - t) @ r, c1)]
+    if rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg) or np.linalg.norm(t) <= cfg.change_m:
+        return sides[0][0], sides[1][0]
+    return sliding_extension((b, a), sides, t, cfg)
+
+
+def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig) -> list[np.ndarray]:
+    """Mobile masks of a part translated by ``t``, grown over what point-to-point evidence cannot decide.
+
+    A drawer's tray and sides, or a sliding panel's face, lie along the motion: moving them along
+    ``u = t/|t|`` lands them on themselves, so staying put explains them as well as the motion does;
+    and a drawer's interior revealed by opening has no counterpart at all. Such points — both
+    explanations fit (within ``inlier_m``) or neither does (by ``change_m``) — are taken as mobile
+    where they lie in the part's *footprint* (the ``2 change_m`` cells, across ``u``, of the points
+    the motion explains: a translation leaves those cross coordinates unchanged) and within the
+    part's extent along ``u``: the span of the explained points of both clouds (in the before
+    frame), open on the side where the undecided points lie when that span is a front thinner than
+    ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept when they come within
+    ``4 link_m`` of the explained points (the front hides the tray just behind it). ``sides``: per
+    cloud (core mask connected to the contact, distance if moved, distance if still, indices near
+    the contact).
+    """
+    cell, d = 2 * cfg.change_m, float(np.linalg.norm(t))
+    u = t / d
+    e1 = unit(np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0]))
+    e2 = np.cross(u, e1)
+
+    def cells(xyz):
+        ij = np.floor(np.stack([xyz @ e1, xyz @ e2], 1) / cell).astype(np.int64)
+        return ij[:, 0] * 1_000_003 + ij[:, 1]
+
+    keys = [cells(xyz) for xyz in clouds]
+    cores = [s[0] for s in sides]
+    along = [clouds[0] @ u, clouds[1] @ u - d]  # before-frame coordinate along u
+    span = np.concatenate([s[c] for s, c in zip(along, cores)])
+    if len(span) < cfg.min_points:
+        return cores
+    footprint = np.unique(np.concatenate([k[c] for k, c in zip(keys, cores)]))
+    undecided = []
+    for xyz, key, (core, d_moved, d_still, near) in zip(clouds, keys, sides):
+        m = np.zeros(len(xyz), bool)
+        m[near] = True
+        both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m)
+        neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m)
+        undecided.append(m & np.isin(key, footprint) & (both | neither) & ~core)
+    lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
+    if hi - lo < cfg.thin_front_m:
+        pending = np.concatenate([s[m] for s, m in zip(along, undecided)])
+        if len(pending) and np.median(pending) < np.median(span):
+            lo = -np.inf
+        else:
+            hi = np.inf
+    return [attached_components(xyz, core, m & (s >= lo) & (s <= hi), cfg.link_m, 4 * cfg.link_m)
+            for xyz, core, m, s in zip(clouds, cores, undecided, along)]
 
 
 def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, n: int = 3000):
@@ -153,7 +256,7 @@ def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, n:
     staying put explains worse — how much of the scene the motion accounts for as a moving part."""
     from scipy.spatial import cKDTree
 
-    near = b[np.linalg.norm(b - c0, axis=1) < cfg.reach_m]
+    near = b[(np.linalg.norm(b - c0, axis=1) < cfg.reach_m) & off_floor(b, cfg)]
     pts = near[np.linspace(0, len(near) - 1, min(len(near), n)).astype(int)] if len(near) else near
     tree = cKDTree(a)
     d_still = tree.query(pts, distance_upper_bound=4 * cfg.inlier_m)[0]
@@ -174,11 +277,13 @@ def _good(fit, cfg: GeometryConfig) -> bool:
 def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_starts=()):
     """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
-    For each candidate (before mask, after mask): the starts of
-    :func:`~houseditto.geometry.motion_starts` and their coarse anchored ICP onto the candidate; the
+    For each candidate (before mask, after mask): a translation-only ICP from the contact's
+    displacement, the starts of :func:`~houseditto.geometry.motion_starts` and their coarse anchored
+    ICP onto the candidate; the
     motion that explains most of the scene (:func:`explained_fraction`; near-ties go to the smaller
     rotation) re-segments both clouds (:func:`motion_segmentation`) and ICP of the mobile before
-    points onto the mobile after points refines it (twice, re-segmenting in between). The candidate
+    points onto the mobile after points refines it (twice, re-segmenting in between; a motion chosen
+    without rotation is refined as a translation). The candidate
     whose refined motion explains most wins; a first candidate whose refined fit has ≥ ``early_inliers``
     inliers ends the search (candidates are tried in order). Returns (fit, mobile_before, mobile_after), or None
     without a usable candidate set.
@@ -196,20 +301,22 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
             continue
         src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 500)).astype(int)]
         tree = cKDTree(a[ma])
-        motions = []
+        motions = [(np.eye(3), icp(src, a[ma], np.eye(3), c1 - c0, iterations=20, inlier_m=cfg.inlier_m,
+                                   anchor=anchor, tree=tree, rotate=False).translation)]
         for r0, t0 in motion_starts(src, c0, c1, (0.0, 30.0, 60.0, 95.0), extra_starts):
             f = icp(src, a[ma], r0, t0, iterations=20, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
             motions += [(r0, t0), (f.rotation, f.translation)]
         scores = [score(r, t) for r, t in motions]
         top = max(scores)
         r, t = min((m for m, s in zip(motions, scores) if s >= top - 0.005), key=lambda m: rotation_angle(m[0]))
+        rotate = rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg)  # a translation is refined as one
         fit = None
         for _ in range(2):
             mob_b, mob_a = motion_segmentation(b, a, r, t, c0, c1, cfg, trees)
             if mob_b.sum() < cfg.min_points or mob_a.sum() < cfg.min_points:
                 break
             src_m = b[mob_b][np.linspace(0, mob_b.sum() - 1, min(int(mob_b.sum()), 2500)).astype(int)]
-            fit = icp(src_m, a[mob_a], r, t, iterations=40, inlier_m=cfg.inlier_m, anchor=anchor)
+            fit = icp(src_m, a[mob_a], r, t, iterations=40, inlier_m=cfg.inlier_m, anchor=anchor, rotate=rotate)
             r, t = fit.rotation, fit.translation
         if fit is not None:
             results.append((score(r, t), -fit.rmse_m, fit))
@@ -218,7 +325,7 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     if not results:
         return None
     fit = max(results, key=lambda x: x[:2])[2]
-    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, trees)
+    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, trees, cfg.segment_reach_m)
 
 
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
