@@ -78,7 +78,8 @@ def test_eval_runs_scenes_in_two_workers_and_resumes(object_scene_factory, tmp_p
     d = t["discovery"]
     assert d["true_parts"] >= 4 and d["recall"] >= 0.75, d
     t1 = t["table1"]
-    assert 0.5 <= t1["ours"]["precision"] <= 1.0 and t1["ours"]["revolute_30"] >= t1["ours w/o refinement"]["revolute_30"]
+    assert 0.5 <= t1["ours"]["precision"] <= 1.0
+    assert t1["ours"]["revolute_30"] >= t1["ours w/o refinement"]["revolute_30"]
     assert t["table2"]["ours"]["revolute_axis_deg_mean"] < 3.0, t["table2"]["ours"]
     files = sorted((tmp_path / "benchmark_scenes").glob("*.json"))
     assert len(files) == 2 and all(json.loads(f.read_text())["seconds"] > 0 for f in files)

@@ -77,7 +77,7 @@ class RecordingRobot:
             def estimate(self, *args):
                 est = estimator.estimate(*args)
                 ep = robot.episodes[-1]
-                ep["estimates"].append({"args": args, "clouds": tuple(robot._clouds),
+                ep["estimates"].append({"args": args, "clouds": tuple(robot._clouds), "estimate": est,
                                         "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
                 return est
 
@@ -180,9 +180,8 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         own = hotspot_pulls(sim, hotspots, cfg, n)
         methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
                    "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
-                                                              s.n_points),
-                   "ours w/o refinement": ours}
-        rows: dict[str, list] = {k: [] for k in (*methods, "classical geometric fit")}
+                                                              s.n_points)}
+        rows: dict[str, list] = {k: [] for k in (*methods, "ours w/o refinement", "classical geometric fit")}
         for e in episodes:
             if not e["estimates"]:
                 continue
@@ -193,6 +192,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
             before, after = rec["clouds"]
             for name, m in methods.items():
                 rows[name].append(score_interaction(m.estimate(*rec["args"]), truth, before, after))
+            rows["ours w/o refinement"].append(score_interaction(rec["estimate"], truth, before, after))
             b_xyz, _, a_xyz, _, c0, c1, _ = rec["args"]
             rows["classical geometric fit"].append(score_interaction(geometric_only(b_xyz, a_xyz, c0, c1), truth,
                                                                      before, after))

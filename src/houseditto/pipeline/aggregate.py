@@ -27,11 +27,13 @@ from houseditto.types import JointEstimate
 
 @dataclass(frozen=True)
 class GeometryConfig:
-    """Fit acceptance (``min_inliers``, ``max_rmse_m``), change detection and fitting (``change_m``,
+    """Fit acceptance (``min_inliers``, ``max_rmse_m``); change detection and fitting (``change_m``,
     ``reach_m`` from the contact; the fitted motion's final segmentation reaches ``segment_reach_m``:
-    a room door is taller than the neighbourhood worth fitting), motion re-segmentation ``margin_m`` (and
-    ``thin_front_m``, :func:`sliding_extension`), the floor band (``floor_m`` above the
-    cloud's lowest percentile, when it holds ``floor_min_fraction`` of the points); metres, degrees."""
+    a room door is taller than the neighbourhood worth fitting); the largest rotation one pull can
+    cause (``max_rotation_deg``: a flat symmetric panel fits as well flipped by 180°); motion
+    re-segmentation ``margin_m`` (and ``thin_front_m``, :func:`sliding_extension`); the floor band
+    (``floor_m`` above the cloud's lowest percentile, when it holds ``floor_min_fraction`` of the
+    points). Metres, degrees."""
 
     min_inliers: float = 0.7
     max_rmse_m: float = 0.008
@@ -47,6 +49,7 @@ class GeometryConfig:
     floor_m: float = 0.015
     floor_min_fraction: float = 0.05
     thin_front_m: float = 0.2
+    max_rotation_deg: float = 150.0
 
 
 def consensus(xyz_before: np.ndarray, xyz_after: np.ndarray, out: dict, variant: str = "full") -> JointEstimate:
@@ -170,18 +173,20 @@ def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, li
 
 
 def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarray, c0, c1,
-                        cfg: GeometryConfig, trees=None, reach_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                        cfg: GeometryConfig, trees=None, whole_part: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
-    the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` (default
-    ``cfg.reach_m``) of the contact, and connected to the contact (:func:`contact_component`); a translation extends the
-    masks with :func:`sliding_extension`. ``trees``: prebuilt ``(cKDTree(a), cKDTree(b))``."""
+    the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` of the
+    contact, and connected to the contact (:func:`contact_component`); a translation's masks are
+    extended over the surfaces it slides along (:func:`sliding_extension`) — the points to fit. With
+    ``whole_part`` (the segmentation reported): within ``segment_reach_m``, and extended over what
+    neither cloud explains too. ``trees``: prebuilt ``(cKDTree(a), cKDTree(b))``."""
     from scipy.spatial import cKDTree
 
     from houseditto.geometry import rotation_angle
 
     tree_a, tree_b = trees if trees is not None else (cKDTree(a), cKDTree(b))
     bound = 4 * cfg.inlier_m  # farther than this: neither explains the point
-    reach_m = cfg.reach_m if reach_m is None else reach_m
+    reach_m = cfg.segment_reach_m if whole_part else cfg.reach_m
 
     def side(src, tree, moved, contact):
         near = np.flatnonzero((np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg))
@@ -197,10 +202,10 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     sides = [side(b, tree_a, b @ r.T + t, c0), side(a, tree_b, (a - t) @ r, c1)]
     if rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg) or np.linalg.norm(t) <= cfg.change_m:
         return sides[0][0], sides[1][0]
-    return sliding_extension((b, a), sides, t, cfg)
+    return sliding_extension((b, a), sides, t, cfg, whole_part)
 
 
-def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig) -> list[np.ndarray]:
+def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_part: bool = True) -> list[np.ndarray]:
     """Mobile masks of a part translated by ``t``, grown over what point-to-point evidence cannot decide.
 
     A drawer's tray and sides, or a sliding panel's face, lie along the motion: moving them along
@@ -214,7 +219,9 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig) -> list
     ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept when they come within
     ``4 link_m`` of the explained points (the front hides the tray just behind it). ``sides``: per
     cloud (core mask connected to the contact, distance if moved, distance if still, indices near
-    the contact).
+    the contact). ``whole_part=False`` (the points to fit) grows only over surfaces along the motion
+    within the span of the explained points: a revealed tray has no counterpart to fit, and what
+    lies behind a thin front may as well be the carcass's shelves.
     """
     cell, d = 2 * cfg.change_m, float(np.linalg.norm(t))
     u = t / d
@@ -237,10 +244,10 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig) -> list
         m = np.zeros(len(xyz), bool)
         m[near] = True
         both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m)
-        neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m)
+        neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m) & whole_part
         undecided.append(m & np.isin(key, footprint) & (both | neither) & ~core)
     lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
-    if hi - lo < cfg.thin_front_m:
+    if whole_part and hi - lo < cfg.thin_front_m:
         pending = np.concatenate([s[m] for s, m in zip(along, undecided)])
         if len(pending) and np.median(pending) < np.median(span):
             lo = -np.inf
@@ -279,13 +286,13 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
 
     For each candidate (before mask, after mask): a translation-only ICP from the contact's
     displacement, the starts of :func:`~houseditto.geometry.motion_starts` and their coarse anchored
-    ICP onto the candidate; the
-    motion that explains most of the scene (:func:`explained_fraction`; near-ties go to the smaller
-    rotation) re-segments both clouds (:func:`motion_segmentation`) and ICP of the mobile before
-    points onto the mobile after points refines it (twice, re-segmenting in between; a motion chosen
-    without rotation is refined as a translation). The candidate
-    whose refined motion explains most wins; a first candidate whose refined fit has ≥ ``early_inliers``
-    inliers ends the search (candidates are tried in order). Returns (fit, mobile_before, mobile_after), or None
+    ICP onto the candidate, all rotating at most ``max_rotation_deg``; the motion that explains most
+    of the scene (:func:`explained_fraction`; near-ties go to the smaller rotation) re-segments both
+    clouds (:func:`motion_segmentation`) and ICP of the mobile before points onto the mobile after
+    points refines it (twice, re-segmenting in between; a motion chosen without rotation is refined
+    as a translation). The candidate whose refined motion explains most wins; a first candidate
+    whose refined fit has ≥ ``early_inliers`` inliers ends the search (candidates are tried in
+    order). Returns (fit, mobile_before, mobile_after — the whole part's segmentation), or None
     without a usable candidate set.
     """
     from scipy.spatial import cKDTree
@@ -293,6 +300,7 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     from houseditto.geometry import icp, motion_starts, rotation_angle
 
     score = explained_fraction(b, a, c0, cfg)
+    max_rotation = np.deg2rad(cfg.max_rotation_deg)
     anchor = (c0, c1, 0.1)
     trees = (cKDTree(a), cKDTree(b))
     results = []
@@ -306,6 +314,7 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
         for r0, t0 in motion_starts(src, c0, c1, (0.0, 30.0, 60.0, 95.0), extra_starts):
             f = icp(src, a[ma], r0, t0, iterations=20, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
             motions += [(r0, t0), (f.rotation, f.translation)]
+        motions = [m for m in motions if rotation_angle(m[0]) <= max_rotation]
         scores = [score(r, t) for r, t in motions]
         top = max(scores)
         r, t = min((m for m, s in zip(motions, scores) if s >= top - 0.005), key=lambda m: rotation_angle(m[0]))
@@ -318,14 +327,14 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
             src_m = b[mob_b][np.linspace(0, mob_b.sum() - 1, min(int(mob_b.sum()), 2500)).astype(int)]
             fit = icp(src_m, a[mob_a], r, t, iterations=40, inlier_m=cfg.inlier_m, anchor=anchor, rotate=rotate)
             r, t = fit.rotation, fit.translation
-        if fit is not None:
+        if fit is not None and rotation_angle(r) <= max_rotation:
             results.append((score(r, t), -fit.rmse_m, fit))
             if fit.inlier_ratio >= cfg.early_inliers and fit.rmse_m <= cfg.max_rmse_m:
                 break  # a clean fit of the first candidate: the others cannot do much better
     if not results:
         return None
     fit = max(results, key=lambda x: x[:2])[2]
-    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, trees, cfg.segment_reach_m)
+    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, trees, whole_part=True)
 
 
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
