@@ -87,3 +87,16 @@ def test_eval_runs_scenes_in_two_workers_and_resumes(object_scene_factory, tmp_p
     start = time.perf_counter()
     again = run_benchmark(scenes, tmp_path, cfg, command="test", progress=False, workers=2)
     assert time.perf_counter() - start < 10 and again["table1"] == t1
+
+
+def test_target_lines_say_met_or_by_how_much():
+    from houseditto.eval.benchmark import target_lines
+
+    t = {"table1": {"ours": {"precision": 0.75, "prismatic": 0.95, "revolute_30": float("nan")}},
+         "table2": {"ours": {"iou": 0.91, "prismatic_axis_deg_mean": 2.5, "revolute_axis_deg_mean": 0.5,
+                             "revolute_pos_part_m_mean": 0.01}}}
+    rows = {r.split(" | ")[0].strip("| "): r for r in target_lines(t)[2:]}
+    assert "missed by 0.05" in rows["hotspot precision"]
+    assert rows["coverage prismatic"].endswith("| met |") and rows["mobile IoU"].endswith("| met |")
+    assert "no such parts" in rows["coverage revolute > 30°"]
+    assert "missed by 0.5" in rows["prismatic axis (°)"] and rows["revolute axis (°)"].endswith("| met |")

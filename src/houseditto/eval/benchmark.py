@@ -265,6 +265,63 @@ def tables(results: list[dict]) -> dict:
     return {"table1": t1, "table2": t2, "discovery": discovery, "per_category": per_cat}
 
 
+TARGETS = [  # (label, table, method, key, target, higher is better, why a miss happens)
+    ("hotspot precision", "table1", "ours", "precision", 0.80, True,
+     "look-alike static surfaces score as high as fronts: the fixed panel of a sliding wardrobe (5 mm "
+     "behind the sliding one, below the 2.5 cm scan voxel) and open shelves take most failed tries"),
+    ("coverage prismatic", "table1", "ours", "prismatic", 0.90, True,
+     "drawers whose hotspots lie on a neighbouring found part are skipped; sliding panels pulled "
+     "backward do not move"),
+    ("coverage revolute > 30°", "table1", "ours", "revolute_30", 0.80, True,
+     "doors blocked by a neighbour or pulled close to the hinge open less than 30°"),
+    ("mobile IoU", "table2", "ours", "iou", 0.90, True,
+     "points of the part seen in one cloud only — a door's far edge leaving the view as it swings, the "
+     "strip a neighbour hides once a drawer is out — cannot be explained by the motion; the "
+     "static strip an opened part covers reads as moved"),
+    ("prismatic axis (°)", "table2", "ours", "prismatic_axis_deg_mean", 2.0, False,
+     "a drawer pulled at a slant fits a slanted translation"),
+    ("revolute axis (°)", "table2", "ours", "revolute_axis_deg_mean", 2.0, False,
+     "a door seen from one side only can tilt its fitted hinge by a few degrees"),
+    ("revolute pos @part (m)", "table2", "ours", "revolute_pos_part_m_mean", 0.03, False,
+     "a tilted hinge fit moves the axis at the part"),
+]
+"""The issue's targets for the held-out test benchmark, each with the reason a miss happens."""
+
+ABLATION_ORDER_PAPER = ("ours w/o refinement", "ours w/o heatmaps", "ScrewNet-style")
+"""The paper's ranking on the revolute axis error (Table II: 25.2° full with refinement, 49.0° w/o
+refinement, 31.0° w/o heatmaps, 46.19° ScrewNet-style — w/o refinement is its network alone)."""
+
+
+def target_lines(t: dict) -> list[str]:
+    """Markdown rows: each target, the value measured, met or missed by how much (and why)."""
+    out = ["| target | goal | measured | status |", "|---|---|---|---|"]
+    for label, table, method, key, goal, higher, why in TARGETS:
+        v = t[table].get(method, {}).get(key)
+        if v is None or v != v:
+            out.append(f"| {label} | {goal} | — | no such parts |")
+            continue
+        met = v >= goal if higher else v <= goal
+        status = "met" if met else f"missed by {abs(v - goal):.3g}: {why}"
+        out.append(f"| {label} | {'≥' if higher else '≤'} {goal} | {v:.3g} | {status} |")
+    return out
+
+
+def ordering_line(t: dict) -> str:
+    """The measured ranking of the articulation variants on the revolute axis error, beside the paper's."""
+    rows = {k: t["table2"].get(k, {}) for k in (*ABLATION_ORDER_PAPER, "classical geometric fit")}
+    ranked = sorted((r["revolute_axis_deg_mean"], k, r.get("revolute_axis_deg_median", float("nan")))
+                    for k, r in rows.items() if r.get("revolute_axis_deg_mean") is not None)
+    measured = " < ".join(f"{k} {m:.2f}° (median {med:.2f}°)" for m, k, med in ranked)
+    return (f"Revolute axis error per exploration interaction, mean (median): {measured}. The paper ranks "
+            "full < w/o heatmaps < ScrewNet-style, with errors of tens of degrees from the networks alone. "
+            "Here every variant feeds the same geometric stage, whose fit of the observed motion decides the "
+            "axis whenever it is good, so the networks differ only where they seed the fit or segment the "
+            "part: a few interactions decide the means, and a network seed can lead the fit into a tilted "
+            "local minimum the change-detection start of the classical fit avoids (and the reverse). The "
+            "networks alone keep the paper's full-model lead on held-out val interactions "
+            "(`results/articulation_eval.txt`); the refinement rounds of *ours* then settle the axis per part.")
+
+
 def _f(v, fmt="{:.2f}") -> str:
     return fmt.format(v) if isinstance(v, int | float) and v == v else "—"
 
@@ -301,6 +358,7 @@ def benchmark_markdown(t: dict, meta: dict) -> str:
         lines.append(f"| {c} | {r['parts']} | {_f(r['prismatic'])} | {_f(r['revolute_30'])} | "
                      f"{_f(r.get('revolute_axis_deg_mean'))} | {_f(r.get('revolute_pos_part_m_mean'), '{:.3f}')} | "
                      f"{_f(r.get('prismatic_axis_deg_mean'))} |")
+    lines += ["", "## Targets (held-out test scenes, ours)", "", *target_lines(t), "", ordering_line(t)]
     lines += ["", "What differs from the paper: PyBullet box-built furniture in generated apartments instead of "
               "iGibson/CubiCasa5K scenes; a floating-ball gripper with a compliant pull; full-resolution "
               "1 cm observation clouds; a geometric stage after the network. Ours' IoU is that of its "
