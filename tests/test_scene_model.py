@@ -9,7 +9,7 @@ import pytest
 
 from houseditto.errors import InputFileError
 from houseditto.export.urdf import oriented_box, scene_urdf, voxel_surface_obj, write_scene_urdf
-from houseditto.pipeline.explore import ExploreConfig, cloud_changed, orient_opening
+from houseditto.pipeline.explore import ExploreConfig, cloud_changed, orient_opening, spread_order
 from houseditto.pipeline.scene_model import DiscoveredPart, SceneModel, group_objects, near_segments
 from houseditto.types import JointEstimate
 
@@ -153,3 +153,15 @@ def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_do_not():
     other_hinge = door(1.0, 2.0, 4)
     other_hinge.pivot = np.array([0.0, 0.5, 1.5])  # the same surface band, but hinged on the other side
     assert find_same_part(other_hinge, [low], cfg) is None  # 20% overlap is not enough without the same joint
+
+
+def test_spread_order_takes_every_cells_best_first():
+    from houseditto.pipeline.hotspots import Hotspot
+
+    def h(x, score):
+        return Hotspot(np.array([x, 0.2, 1.0]), np.array([1.0, 0.0, 0.0]), score, 0)
+
+    best_first = [h(0.1, 0.99), h(0.5, 0.98), h(0.7, 0.97), h(3.2, 0.7), h(3.4, 0.6), h(6.1, 0.55)]
+    order = [round(float(x.point[0]), 1) for x in spread_order(best_first, 1.0)]
+    assert order == [0.1, 3.2, 6.1, 0.5, 3.4, 0.7]
+    assert spread_order(best_first, 0.0) == best_first

@@ -1,6 +1,12 @@
 """The interaction loop: pull hotspots, keep what moved, refine each part's joint until it settles.
 
-For each hotspot, best score first (skipped when it lies on a part already found): observe, pull in
+For each hotspot — spread over the scene: the best of every ``spread_cell_m`` floor cell first (cells
+by their best score), then every cell's second best, and so on, so that a room of moderately scored
+fronts is reached before a wall of high-scoring look-alikes is exhausted — (skipped when it lies on a
+part already found; deferred behind
+the untried rest when it faces the same way within ``defer_near_failure_m`` of a hotspot whose pulls
+moved nothing — a large static look-alike, a wardrobe's fixed panel, would otherwise take a try per
+hotspot while parts elsewhere wait; deferred ones are tried last, in order): observe, pull in
 the paper's directions (backward, left, right of the surface normal) until one moves; a pull
 *succeeds* when the robot sees it — the gripper contact travelled ≥ ``moved_m`` **and** the observed
 cloud changed (≥ ``changed_points`` points without a counterpart within ``changed_m``). A success
@@ -34,7 +40,7 @@ from houseditto.types import JointEstimate
 class ExploreConfig:
     """Interaction settings (metres, degrees)."""
 
-    nms: NMSConfig = field(default_factory=lambda: NMSConfig(max_hotspots=400))
+    nms: NMSConfig = field(default_factory=lambda: NMSConfig(max_hotspots=1000))
     directions: tuple[str, ...] = ("backward", "left", "right")
     pull_m: float = 0.3
     moved_m: float = 0.05
@@ -50,8 +56,12 @@ class ExploreConfig:
     limit_m: float = 0.02
     max_hotspots_tried: int = 0
     """Stop after this many attempted hotspots (0: no limit)."""
-    patience: int = 60
+    patience: int = 150
     """Stop after this many attempted hotspots in a row found no new part (0: never)."""
+    defer_near_failure_m: float = 0.25
+    defer_normal_deg: float = 30.0
+    spread_cell_m: float = 1.0
+    """Floor cell size of the spread order (0: best score first over the whole scene)."""
 
 
 @dataclass
@@ -61,6 +71,7 @@ class ExploreLog:
     tried: int = 0
     succeeded: int = 0
     skipped_on_part: int = 0
+    deferred: int = 0
     no_room: int = 0
     merged: int = 0
     pulls: int = 0
@@ -74,7 +85,8 @@ class ExploreLog:
     def to_dict(self) -> dict:
         return {"hotspots_tried": self.tried, "hotspots_succeeded": self.succeeded,
                 "interaction_precision": self.precision, "skipped_on_found_part": self.skipped_on_part,
-                "no_room": self.no_room, "merged_into_found_part": self.merged, "pulls": self.pulls,
+                "deferred_near_failure": self.deferred, "no_room": self.no_room,
+                "merged_into_found_part": self.merged, "pulls": self.pulls,
                 "new_part_at_try": self.new_part_at, "stopped_by_patience": self.stopped_early}
 
 
@@ -245,12 +257,24 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
 def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreConfig(),
                      progress: bool = False) -> tuple[list[DiscoveredPart], ExploreLog]:
     """Run the interaction loop (module docstring) over ``hotspots`` (best first)."""
+    from collections import deque
+
     from tqdm import tqdm
 
     parts: list[DiscoveredPart] = []
     log = ExploreLog()
-    bar = tqdm(hotspots, desc="interact", unit="hotspot", disable=not progress)
-    for h in bar:
+    queue, later, failed = deque(spread_order(hotspots, cfg.spread_cell_m)), deque(), []
+    cos_defer = np.cos(np.deg2rad(cfg.defer_normal_deg))
+    bar = tqdm(total=len(hotspots), desc="interact", unit="hotspot", disable=not progress)
+    while queue or later:
+        fresh = bool(queue)
+        h = queue.popleft() if fresh else later.popleft()
+        if fresh and any(np.linalg.norm(h.point - f.point) < cfg.defer_near_failure_m
+                         and float(h.normal @ f.normal) > cos_defer for f in failed):
+            later.append(h)
+            log.deferred += 1
+            continue
+        bar.update()
         if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
             break
         if cfg.patience and log.tried - (log.new_part_at[-1] if log.new_part_at else 0) >= cfg.patience:
@@ -286,11 +310,29 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
             else:
                 log.merged += 1
                 parts[match] = merge_parts(parts[match], part)
+        else:
+            failed.append(h)
         robot.reset()
         bar.set_postfix(tried=log.tried, parts=len(parts), skipped=log.skipped_on_part)
+    bar.close()
     parts, merges = consolidate(parts, cfg)
     log.merged += merges
     return parts, log
+
+
+def spread_order(hotspots: list, cell_m: float) -> list:
+    """``hotspots`` (best score first) reordered by (rank within their floor cell of ``cell_m``, score):
+    every cell's best, then every cell's second best, ... (``cell_m`` ≤ 0: unchanged)."""
+    if cell_m <= 0 or not hotspots:
+        return list(hotspots)
+    cells = [tuple(np.floor(h.point[:2] / cell_m).astype(int)) for h in hotspots]
+    seen: dict = {}
+    ranks = []
+    for c in cells:
+        ranks.append(seen.get(c, 0))
+        seen[c] = ranks[-1] + 1
+    order = sorted(range(len(hotspots)), key=lambda i: (ranks[i], -hotspots[i].score))
+    return [hotspots[i] for i in order]
 
 
 def same_joint(a: DiscoveredPart, b: DiscoveredPart, angle_deg: float = 3.0, distance_m: float = 0.02) -> bool:
