@@ -263,14 +263,15 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
 
     parts: list[DiscoveredPart] = []
     log = ExploreLog()
-    queue, later, failed = deque(spread_order(hotspots, cfg.spread_cell_m)), deque(), []
+    queue, later = deque(spread_order(hotspots, cfg.spread_cell_m)), deque()
+    failed_points, failed_normals = np.zeros((0, 3)), np.zeros((0, 3))  # hotspots whose pulls moved nothing
     cos_defer = np.cos(np.deg2rad(cfg.defer_normal_deg))
     bar = tqdm(total=len(hotspots), desc="interact", unit="hotspot", disable=not progress)
     while queue or later:
         fresh = bool(queue)
         h = queue.popleft() if fresh else later.popleft()
-        if fresh and any(np.linalg.norm(h.point - f.point) < cfg.defer_near_failure_m
-                         and float(h.normal @ f.normal) > cos_defer for f in failed):
+        if fresh and np.any((np.linalg.norm(failed_points - h.point, axis=1) < cfg.defer_near_failure_m)
+                            & (failed_normals @ h.normal > cos_defer)):
             later.append(h)
             log.deferred += 1
             continue
@@ -311,7 +312,8 @@ def explore_hotspots(robot, hotspots, estimator, cfg: ExploreConfig = ExploreCon
                 log.merged += 1
                 parts[match] = merge_parts(parts[match], part)
         else:
-            failed.append(h)
+            failed_points = np.vstack([failed_points, h.point])
+            failed_normals = np.vstack([failed_normals, h.normal])
         robot.reset()
         bar.set_postfix(tried=log.tried, parts=len(parts), skipped=log.skipped_on_part)
     bar.close()
