@@ -189,15 +189,12 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     reach_m = cfg.segment_reach_m if whole_part else cfg.reach_m
 
     def side(src, tree, moved, contact):
-        near = np.flatnonzero((np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg))
-        d_moved, d_still = np.full(len(src), bound), np.full(len(src), bound)
-        d_moved[near] = tree.query(moved[near], distance_upper_bound=bound)[0]
-        d_still[near] = tree.query(src[near], distance_upper_bound=bound)[0]
-        d_moved, d_still = np.minimum(d_moved, bound), np.minimum(d_still, bound)
-        explained = np.zeros(len(src), bool)
-        explained[near] = (d_moved[near] < bound) & (d_moved[near] + cfg.margin_m < d_still[near])
-        core = contact_component(src, explained, contact, cfg.link_m)
-        return core, d_moved, d_still, near
+        near = (np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg)
+        d_moved, d_still = np.full(len(src), bound), np.full(len(src), bound)  # farther: clipped to bound
+        d_moved[near] = np.minimum(tree.query(moved[near], distance_upper_bound=bound)[0], bound)
+        d_still[near] = np.minimum(tree.query(src[near], distance_upper_bound=bound)[0], bound)
+        explained = near & (d_moved < bound) & (d_moved + cfg.margin_m < d_still)
+        return contact_component(src, explained, contact, cfg.link_m), d_moved, d_still, near
 
     sides = [side(b, tree_a, b @ r.T + t, c0), side(a, tree_b, (a - t) @ r, c1)]
     if rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg) or np.linalg.norm(t) <= cfg.change_m:
@@ -216,12 +213,12 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     the motion explains: a translation leaves those cross coordinates unchanged) and within the
     part's extent along ``u``: the span of the explained points of both clouds (in the before
     frame), open on the side where the undecided points lie when that span is a front thinner than
-    ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept when they come within
-    ``4 link_m`` of the explained points (the front hides the tray just behind it). ``sides``: per
-    cloud (core mask connected to the contact, distance if moved, distance if still, indices near
-    the contact). ``whole_part=False`` (the points to fit) grows only over surfaces along the motion
-    within the span of the explained points: a revealed tray has no counterpart to fit, and what
-    lies behind a thin front may as well be the carcass's shelves.
+    ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept
+    when they come within ``4 link_m`` of the explained points (the front hides the tray just behind
+    it). ``sides``: per cloud (core mask connected to the contact, distance if moved, distance if
+    still, mask of the points near the contact). ``whole_part=False`` (the points to fit) grows only
+    over surfaces along the motion within the span of the explained points: a revealed tray has no
+    counterpart to fit, and what lies behind a thin front may as well be the carcass's shelves.
     """
     cell, d = 2 * cfg.change_m, float(np.linalg.norm(t))
     u = t / d
@@ -240,12 +237,10 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
         return cores
     footprint = np.unique(np.concatenate([k[c] for k, c in zip(keys, cores)]))
     undecided = []
-    for xyz, key, (core, d_moved, d_still, near) in zip(clouds, keys, sides):
-        m = np.zeros(len(xyz), bool)
-        m[near] = True
+    for key, (core, d_moved, d_still, near) in zip(keys, sides):
         both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m)
         neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m) & whole_part
-        undecided.append(m & np.isin(key, footprint) & (both | neither) & ~core)
+        undecided.append(near & np.isin(key, footprint) & (both | neither) & ~core)
     lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
     if whole_part and hi - lo < cfg.thin_front_m:
         pending = np.concatenate([s[m] for s, m in zip(along, undecided)])

@@ -1,12 +1,11 @@
 """The interaction loop: pull hotspots, keep what moved, refine each part's joint until it settles.
 
-For each hotspot — spread over the scene: the best of every ``spread_cell_m`` floor cell first (cells
-by their best score), then every cell's second best, and so on, so that a room of moderately scored
-fronts is reached before a wall of high-scoring look-alikes is exhausted — (skipped when it lies on a
-part already found; deferred behind
-the untried rest when it faces the same way within ``defer_near_failure_m`` of a hotspot whose pulls
-moved nothing — a large static look-alike, a wardrobe's fixed panel, would otherwise take a try per
-hotspot while parts elsewhere wait; deferred ones are tried last, in order): observe, pull in
+Hotspots are tried in a spread order — the best of every ``spread_cell_m`` floor cell first (cells
+by their best score), then every cell's second best, and so on — so that a room of moderately
+scored fronts is reached before a wall of high-scoring look-alikes is exhausted. A hotspot is
+skipped when it lies on a part already found, and deferred to the end when it faces the same way
+within ``defer_near_failure_m`` of a hotspot whose pulls moved nothing (a wardrobe's fixed panel
+would otherwise take a try per hotspot while parts elsewhere wait). For each: observe, pull in
 the paper's directions (backward, left, right of the surface normal) until one moves; a pull
 *succeeds* when the robot sees it — the gripper contact travelled ≥ ``moved_m`` **and** the observed
 cloud changed (≥ ``changed_points`` points without a counterpart within ``changed_m``). A success
