@@ -88,9 +88,10 @@ def methods(model_paths: dict) -> dict:
 def estimate(method, s):
     args = (s["before_xyz"], s["before_rgb"], s["after_xyz"], s["after_rgb"], s["contact_before"],
             s["contact_after"])
+    eyes = (s["before_eyes"], s["after_eyes"])
     if method == "classical":
-        return geometric_only(s["before_xyz"], s["after_xyz"], s["contact_before"], s["contact_after"])
-    return method.estimate(*args, s["centre"])
+        return geometric_only(s["before_xyz"], s["after_xyz"], s["contact_before"], s["contact_after"], eyes=eyes)
+    return method.estimate(*args, s["centre"], eyes)
 
 
 COLUMNS = [("n", "n", "{:d}"), ("iou", "IoU", "{:.3f}"), ("prismatic_axis_deg_mean", "pri axis°", "{:.2f}"),

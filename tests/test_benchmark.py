@@ -31,8 +31,9 @@ def _scene(hits, tried, ann_hits, ann_tried, opening, found, predicted):
                                      "match": {"rows": [row] * found, "found": list(range(found)),
                                                "predicted_parts": predicted}},
             "annotation": {"tried": ann_tried, "hits": ann_hits, "opening": [0.0, 0.0]},
-            "table2": {k: [t2] for k in ("ScrewNet-style", "ours w/o refinement", "ours w/o heatmaps",
-                                         "classical geometric fit")}}
+            "table2": {**{k: [t2] for k in ("ScrewNet-style", "ours w/o refinement", "ours w/o heatmaps",
+                                            "classical geometric fit")},
+                       "ours, every round": [t2, {**t2, "iou": 0.7}]}}
 
 
 def test_tables_aggregate_over_scenes():
@@ -43,7 +44,9 @@ def test_tables_aggregate_over_scenes():
     assert t["table1"]["ours w/o refinement"]["revolute_15"] == 0.5  # 20° yes, 10° no
     assert t["table1"]["ours"]["revolute_15"] == 1.0 and t["table1"]["ours"]["revolute_30"] == 0.5  # 37°, 27°
     assert t["discovery"] == {"true_parts": 4, "found": 2, "predicted": 3, "recall": 0.5, "precision": 2 / 3}
-    assert t["table2"]["ours"]["revolute_axis_deg_mean"] == 1.0 and t["table2"]["ours"]["iou"] == 0.9
+    assert t["table2"]["ours"]["revolute_axis_deg_mean"] == 1.0
+    assert t["table2"]["ours"]["iou"] == pytest.approx(0.8)  # every round of ours, not its first interaction
+    assert t["table2"]["ours w/o refinement"]["iou"] == pytest.approx(0.9)
     md = benchmark_markdown(t, {"scenes": 2, "source": "test", "machine": "x", "minutes": 1.0, "command": "c"})
     assert "| ours | 0.40 | 1.00 | 1.00 | 0.50 |" in md and "ScrewNet-style (paper)" in md
 

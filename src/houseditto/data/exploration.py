@@ -216,6 +216,7 @@ def interaction_sample(world, gripper, part, point, normal, direction, distance,
         "before_mobile": before.cloud.truth.part_index[b_idx] == part,
         "after_xyz": after.cloud.xyz[a_idx], "after_rgb": after.cloud.rgb[a_idx],
         "after_mobile": after.cloud.truth.part_index[a_idx] == part,
+        "before_eyes": before.camera_eyes.astype(np.float32), "after_eyes": after.camera_eyes.astype(np.float32),
     }
 
 

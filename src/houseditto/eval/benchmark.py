@@ -15,7 +15,8 @@ Per scene (resumable: one JSON per scene under ``OUT/scenes/``):
 * **Table II** (articulation), on every exploration interaction of ours (the same clouds for every
   method): ScrewNet-style, w/o heatmaps and ours w/o refinement (each network + geometric stage),
   and the classical geometric fit alone; *ours* = the refined part estimates, matched to the true
-  parts (:mod:`houseditto.eval.scene_match`), IoU from their exploration interaction.
+  parts (:mod:`houseditto.eval.scene_match`), IoU over every interaction ours made (exploration and
+  refinement rounds: each round's segmentation on its own clouds).
 """
 
 from __future__ import annotations
@@ -74,10 +75,10 @@ class RecordingRobot:
         robot = self
 
         class _Recording:
-            def estimate(self, *args):
-                est = estimator.estimate(*args)
+            def estimate(self, *args, **kwargs):
+                est = estimator.estimate(*args, **kwargs)
                 ep = robot.episodes[-1]
-                ep["estimates"].append({"args": args, "clouds": tuple(robot._clouds), "estimate": est,
+                ep["estimates"].append({"args": args, "kwargs": kwargs, "clouds": tuple(robot._clouds), "estimate": est,
                                         "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
                 return est
 
@@ -181,21 +182,24 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
                    "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
                                                               s.n_points)}
-        rows: dict[str, list] = {k: [] for k in (*methods, "ours w/o refinement", "classical geometric fit")}
+        rows: dict[str, list] = {k: [] for k in (*methods, "ours w/o refinement", "classical geometric fit",
+                                                 "ours, every round")}
         for e in episodes:
-            if not e["estimates"]:
-                continue
-            rec = e["estimates"][0]
-            truth = _truth_of(rec, joints)
-            if truth is None:
-                continue
-            before, after = rec["clouds"]
-            for name, m in methods.items():
-                rows[name].append(score_interaction(m.estimate(*rec["args"]), truth, before, after))
-            rows["ours w/o refinement"].append(score_interaction(rec["estimate"], truth, before, after))
-            b_xyz, _, a_xyz, _, c0, c1, _ = rec["args"]
-            rows["classical geometric fit"].append(score_interaction(geometric_only(b_xyz, a_xyz, c0, c1), truth,
-                                                                     before, after))
+            for k, rec in enumerate(e["estimates"]):
+                truth = _truth_of(rec, joints)
+                if truth is None:
+                    continue
+                before, after = rec["clouds"]
+                rows["ours, every round"].append(score_interaction(rec["estimate"], truth, before, after))
+                if k > 0:
+                    continue
+                for name, m in methods.items():
+                    rows[name].append(score_interaction(m.estimate(*rec["args"], **rec["kwargs"]), truth, before,
+                                                        after))
+                rows["ours w/o refinement"].append(score_interaction(rec["estimate"], truth, before, after))
+                b_xyz, _, a_xyz, _, c0, c1, _ = rec["args"]
+                rows["classical geometric fit"].append(score_interaction(
+                    geometric_only(b_xyz, a_xyz, c0, c1, eyes=rec["kwargs"].get("eyes")), truth, before, after))
         match = match_scene(parts, scan.xyz, scan.truth)
     return {"scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],
@@ -249,7 +253,8 @@ def tables(results: list[dict]) -> dict:
         t2[name] = summarise([row for r in results for row in r["table2"][name]])
     final = [row for r in results for row in r["ours"]["match"]["rows"]]
     t2["ours"] = summarise(final)
-    t2["ours"]["iou"] = t2["ours w/o refinement"].get("iou", float("nan"))  # same exploration segmentation
+    every = [row for r in results for row in r["table2"].get("ours, every round", [])]
+    t2["ours"]["iou"] = summarise(every).get("iou", float("nan")) if every else float("nan")
     found = sum(len(r["ours"]["match"]["found"]) for r in results)
     predicted = sum(r["ours"]["match"]["predicted_parts"] for r in results)
     discovery = {"true_parts": len(kinds), "found": found, "predicted": predicted,
@@ -360,8 +365,9 @@ def benchmark_markdown(t: dict, meta: dict) -> str:
     lines += ["", "## Targets (held-out test scenes, ours)", "", *target_lines(t), "", ordering_line(t)]
     lines += ["", "What differs from the paper: PyBullet box-built furniture in generated apartments instead of "
               "iGibson/CubiCasa5K scenes; a floating-ball gripper with a compliant pull; full-resolution "
-              "1 cm observation clouds; a geometric stage after the network. Ours' IoU is that of its "
-              "exploration interaction (refinement does not re-segment the scanned state)."]
+              "1 cm observation clouds; a geometric stage after the network. Ours' IoU is over every "
+              "interaction it made, exploration and refinement rounds (each round segmented on its own clouds); "
+              "its axis errors are those of the consolidated part joints."]
     return "\n".join(lines) + "\n"
 
 

@@ -8,8 +8,8 @@ of the points' predicted feet on the axis, state by the median.
 Geometric stage (:func:`refine_with_geometry`): contact-anchored multi-start ICP
 (:func:`fit_moving_part`, seeded also by the network's motion) of two point
 sets — the points the network calls mobile, and the points that changed between the clouds (no
-counterpart within ``change_m``). The better fit (inliers, then residual) replaces the network's
-joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤ ``max_rmse_m`` — its motion
+counterpart within ``change_m``). The better fit (explained fraction, near-ties by residual)
+replaces the network's joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤ ``max_rmse_m`` — its motion
 re-segments both clouds (a point is mobile when the motion explains it better than staying put),
 and the result records which stage won. :func:`geometric_only` is the change-detection fit alone:
 the classical baseline.
@@ -31,9 +31,11 @@ class GeometryConfig:
     ``reach_m`` from the contact; the fitted motion's final segmentation reaches ``segment_reach_m``:
     a room door is taller than the neighbourhood worth fitting); the largest rotation one pull can
     cause (``max_rotation_deg``: a flat symmetric panel fits as well flipped by 180°); motion
-    re-segmentation ``margin_m`` (and ``thin_front_m``, :func:`sliding_extension`); the floor band
-    (``floor_m`` above the cloud's lowest percentile, when it holds ``floor_min_fraction`` of the
-    points). Metres, degrees."""
+    re-segmentation ``margin_m`` (and ``thin_front_m``, ``footprint_m``, ``inset_m``:
+    :func:`sliding_extension`); the candidates' tie (``score_tie``, :func:`fit_moving_part`); the
+    floor band (``floor_m`` above the cloud's lowest percentile, when it holds ``floor_min_fraction``
+    of the points); free-space z-buffers (``seen_bin_rad``, ``seen_tol_m``:
+    :class:`~houseditto.pipeline.visibility.SeenSpace`). Metres, degrees, radians."""
 
     min_inliers: float = 0.7
     max_rmse_m: float = 0.008
@@ -45,10 +47,14 @@ class GeometryConfig:
     margin_m: float = 0.005
     inlier_m: float = 0.015
     link_m: float = 0.025
-    early_inliers: float = 0.95
+    score_tie: float = 0.01
     floor_m: float = 0.015
     floor_min_fraction: float = 0.05
     thin_front_m: float = 0.2
+    footprint_m: float = 0.01
+    inset_m: float = 0.01
+    seen_bin_rad: float = 0.012
+    seen_tol_m: float = 0.03
     max_rotation_deg: float = 150.0
 
 
@@ -172,34 +178,92 @@ def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, li
     return out
 
 
+def segmentation_cache(b: np.ndarray, a: np.ndarray, cfg: GeometryConfig) -> tuple:
+    """What :func:`motion_segmentation` needs of two clouds whatever the motion: their trees
+    ``(cKDTree(a), cKDTree(b))`` and each point's distance to the other cloud (clipped at
+    ``4 inlier_m``: farther, neither explanation fits), (before, after)."""
+    from scipy.spatial import cKDTree
+
+    bound = 4 * cfg.inlier_m
+    tree_a, tree_b = cKDTree(a), cKDTree(b)
+    still = [np.minimum(tree.query(src, distance_upper_bound=bound)[0], bound)
+             for src, tree in ((b, tree_a), (a, tree_b))]
+    return (tree_a, tree_b), still
+
+
 def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarray, c0, c1,
-                        cfg: GeometryConfig, trees=None, whole_part: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                        cfg: GeometryConfig, cache=None, whole_part: bool = False,
+                        seen=None) -> tuple[np.ndarray, np.ndarray]:
     """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
     the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` of the
     contact, and connected to the contact (:func:`contact_component`); a translation's masks are
     extended over the surfaces it slides along (:func:`sliding_extension`) — the points to fit. With
     ``whole_part`` (the segmentation reported): within ``segment_reach_m``, and extended over what
-    neither cloud explains too. ``trees``: prebuilt ``(cKDTree(a), cKDTree(b))``."""
-    from scipy.spatial import cKDTree
+    neither cloud explains too. ``cache``: :func:`segmentation_cache` of the clouds.
 
+    ``seen``: the clouds' :class:`~houseditto.pipeline.visibility.SeenSpace` (before, after), when
+    their cameras are known. Then, in the reported segmentation, a point whose place the other
+    cloud's cameras saw empty has left it (*gone*), and one whose moved place they saw empty did not
+    go there (*lost*): a gone point the motion does not lose is mobile even without a counterpart — a
+    drawer's tray pulled out past the carcass, seen where the closed front was — when it touches
+    (within ``link_m``) the part found so far."""
     from houseditto.geometry import rotation_angle
 
-    tree_a, tree_b = trees if trees is not None else (cKDTree(a), cKDTree(b))
+    (tree_a, tree_b), (still_b, still_a) = cache if cache is not None else segmentation_cache(b, a, cfg)
     bound = 4 * cfg.inlier_m  # farther than this: neither explains the point
     reach_m = cfg.segment_reach_m if whole_part else cfg.reach_m
+    translation = rotation_angle(r) < np.deg2rad(cfg.revolute_min_deg) and np.linalg.norm(t) > cfg.change_m
+    fits = cfg.inlier_m if translation else bound  # a translation's fit error does not grow with distance
 
-    def side(src, tree, moved, contact):
+    def side(src, tree, moved, d_still, contact, other_seen):
         near = (np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg)
-        d_moved, d_still = np.full(len(src), bound), np.full(len(src), bound)  # farther: clipped to bound
+        d_moved = np.full(len(src), bound)  # farther: clipped to bound
         d_moved[near] = np.minimum(tree.query(moved[near], distance_upper_bound=bound)[0], bound)
-        d_still[near] = np.minimum(tree.query(src[near], distance_upper_bound=bound)[0], bound)
-        explained = near & (d_moved < bound) & (d_moved + cfg.margin_m < d_still)
-        return contact_component(src, explained, contact, cfg.link_m), d_moved, d_still, near
+        explained = near & (d_moved < fits) & (d_moved + cfg.margin_m < d_still)
+        left = np.zeros(len(src), bool)
+        if other_seen is not None and whole_part:
+            gone, lost = near & (d_still >= cfg.change_m), near & (d_moved >= cfg.change_m)
+            gone[gone] = other_seen.seen_empty(src[gone])
+            lost[lost] = other_seen.seen_empty(moved[lost])
+            left = gone & ~lost
+        return (contact_component(src, explained, contact, cfg.link_m), d_moved, d_still, near), left
 
-    sides = [side(b, tree_a, b @ r.T + t, c0), side(a, tree_b, (a - t) @ r, c1)]
-    if rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg) or np.linalg.norm(t) <= cfg.change_m:
-        return sides[0][0], sides[1][0]
-    return sliding_extension((b, a), sides, t, cfg, whole_part)
+    seen = seen if seen is not None else (None, None)
+    (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, still_b, c0, seen[1]),
+                                            side(a, tree_b, (a - t) @ r, still_a, c1, seen[0]))
+    sides = [sides_b, sides_a]
+    masks = sliding_extension((b, a), sides, t, cfg, whole_part) if translation else [s[0] for s in sides]
+    return tuple(attached_components(xyz, m, left, cfg.link_m, cfg.link_m)
+                 for xyz, m, left in zip((b, a), masks, (left_b, left_a)))
+
+
+def footprint_masks(cross: list, cores: list, cell_m: float, inset_m: float) -> tuple[list, list]:
+    """Where each cloud's points fall on a translating part's footprint — the cross-motion extent of
+    its explained ``cores`` (``cross``: per cloud, n×2 coordinates across the motion, metres), rasterised
+    at ``cell_m`` with holes of up to two cells closed. Returns per cloud (inside the footprint grown
+    by one cell, inside the footprint shrunk by ``inset_m``): a drawer's box is narrower than its
+    front, and the carcass walls it slides between lie at the front's edge."""
+    from scipy import ndimage
+
+    pts = np.concatenate([c[m] for c, m in zip(cross, cores)])
+    pad = 3
+    lo = pts.min(axis=0) - pad * cell_m
+    ij = np.floor((pts - lo) / cell_m).astype(np.int64)
+    grid = np.zeros(tuple(ij.max(axis=0) + pad + 1), bool)
+    grid[ij[:, 0], ij[:, 1]] = True
+    grid = ndimage.binary_closing(grid, iterations=2)
+    shrink = round(inset_m / cell_m)
+    grown = ndimage.binary_dilation(grid)
+    shrunk = ndimage.binary_erosion(grid, iterations=shrink) if shrink else grid
+
+    def lookup(g, xy):
+        k = np.floor((xy - lo) / cell_m).astype(np.int64)
+        ok = (k >= 0).all(axis=1) & (k < g.shape).all(axis=1)
+        out = np.zeros(len(xy), bool)
+        out[ok] = g[k[ok, 0], k[ok, 1]]
+        return out
+
+    return [lookup(grown, c) for c in cross], [lookup(shrunk, c) for c in cross]
 
 
 def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_part: bool = True) -> list[np.ndarray]:
@@ -209,8 +273,9 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     ``u = t/|t|`` lands them on themselves, so staying put explains them as well as the motion does;
     and a drawer's interior revealed by opening has no counterpart at all. Such points — both
     explanations fit (within ``inlier_m``) or neither does (by ``change_m``) — are taken as mobile
-    where they lie in the part's *footprint* (the ``2 change_m`` cells, across ``u``, of the points
-    the motion explains: a translation leaves those cross coordinates unchanged) and within the
+    where they lie in the part's *footprint* (:func:`footprint_masks`, across ``u``, of the points
+    the motion explains: a translation leaves those cross coordinates unchanged; points neither
+    explanation fits must lie ``inset_m`` inside it) and within the
     part's extent along ``u``: the span of the explained points of both clouds (in the before
     frame), open on the side where the undecided points lie when that span is a front thinner than
     ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept
@@ -220,27 +285,22 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     over surfaces along the motion within the span of the explained points: a revealed tray has no
     counterpart to fit, and what lies behind a thin front may as well be the carcass's shelves.
     """
-    cell, d = 2 * cfg.change_m, float(np.linalg.norm(t))
+    d = float(np.linalg.norm(t))
     u = t / d
     e1 = unit(np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0]))
     e2 = np.cross(u, e1)
-
-    def cells(xyz):
-        ij = np.floor(np.stack([xyz @ e1, xyz @ e2], 1) / cell).astype(np.int64)
-        return ij[:, 0] * 1_000_003 + ij[:, 1]
-
-    keys = [cells(xyz) for xyz in clouds]
+    cross = [np.stack([xyz @ e1, xyz @ e2], 1) for xyz in clouds]
     cores = [s[0] for s in sides]
     along = [clouds[0] @ u, clouds[1] @ u - d]  # before-frame coordinate along u
     span = np.concatenate([s[c] for s, c in zip(along, cores)])
     if len(span) < cfg.min_points:
         return cores
-    footprint = np.unique(np.concatenate([k[c] for k, c in zip(keys, cores)]))
+    inside, inset = footprint_masks(cross, cores, cfg.footprint_m, cfg.inset_m)
     undecided = []
-    for key, (core, d_moved, d_still, near) in zip(keys, sides):
-        both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m)
-        neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m) & whole_part
-        undecided.append(near & np.isin(key, footprint) & (both | neither) & ~core)
+    for on, within, (core, d_moved, d_still, near) in zip(inside, inset, sides):
+        both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m) & on
+        neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m) & within & whole_part
+        undecided.append(near & (both | neither) & ~core)
     lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
     if whole_part and hi - lo < cfg.thin_front_m:
         pending = np.concatenate([s[m] for s, m in zip(along, undecided)])
@@ -248,11 +308,11 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
             lo = -np.inf
         else:
             hi = np.inf
-    return [attached_components(xyz, core, m & (s >= lo) & (s <= hi), cfg.link_m, 4 * cfg.link_m)
+    return [attached_components(xyz, core, m & (s >= lo) & (s <= hi), cfg.link_m, (8 if whole_part else 4) * cfg.link_m)
             for xyz, core, m, s in zip(clouds, cores, undecided, along)]
 
 
-def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, n: int = 3000):
+def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, n: int = 1500):
     """``score(R, t)``: the fraction of (up to ``n`` evenly spaced) before points within ``reach_m``
     of the contact that the motion carries onto the after cloud (within ``inlier_m``) *and* that
     staying put explains worse — how much of the scene the motion accounts for as a moving part."""
@@ -276,7 +336,7 @@ def _good(fit, cfg: GeometryConfig) -> bool:
     return fit.inlier_ratio >= cfg.min_inliers and fit.rmse_m <= cfg.max_rmse_m
 
 
-def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_starts=()):
+def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_starts=(), eyes=None):
     """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
     For each candidate (before mask, after mask): a translation-only ICP from the contact's
@@ -285,10 +345,12 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     of the scene (:func:`explained_fraction`; near-ties go to the smaller rotation) re-segments both
     clouds (:func:`motion_segmentation`) and ICP of the mobile before points onto the mobile after
     points refines it (twice, re-segmenting in between; a motion chosen without rotation is refined
-    as a translation). The candidate whose refined motion explains most wins; a first candidate
-    whose refined fit has ≥ ``early_inliers`` inliers ends the search (candidates are tried in
-    order). Returns (fit, mobile_before, mobile_after — the whole part's segmentation), or None
-    without a usable candidate set.
+    as a translation). Of the candidates whose refined motion explains within ``score_tie`` of the
+    most, the one with the lowest residual wins: on val interactions the residual picks the better
+    axis wherever the network's and the change-detection candidates disagree. Returns (fit,
+    mobile_before, mobile_after — the whole part's segmentation), or None without a usable
+    candidate set. ``eyes``: the clouds' camera positions, for the final
+    segmentation (:func:`seen_spaces`).
     """
     from scipy.spatial import cKDTree
 
@@ -297,12 +359,12 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     score = explained_fraction(b, a, c0, cfg)
     max_rotation = np.deg2rad(cfg.max_rotation_deg)
     anchor = (c0, c1, 0.1)
-    trees = (cKDTree(a), cKDTree(b))
+    cache = segmentation_cache(b, a, cfg)
     results = []
     for mb, ma in candidate_sets:
         if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
             continue
-        src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 500)).astype(int)]
+        src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 300)).astype(int)]
         tree = cKDTree(a[ma])
         motions = [(np.eye(3), icp(src, a[ma], np.eye(3), c1 - c0, iterations=20, inlier_m=cfg.inlier_m,
                                    anchor=anchor, tree=tree, rotate=False).translation)]
@@ -315,33 +377,45 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
         r, t = min((m for m, s in zip(motions, scores) if s >= top - 0.005), key=lambda m: rotation_angle(m[0]))
         rotate = rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg)  # a translation is refined as one
         fit = None
-        for _ in range(2):
-            mob_b, mob_a = motion_segmentation(b, a, r, t, c0, c1, cfg, trees)
+        for iterations in (40, 20):  # the second pass starts from the first's fit
+            mob_b, mob_a = motion_segmentation(b, a, r, t, c0, c1, cfg, cache)
             if mob_b.sum() < cfg.min_points or mob_a.sum() < cfg.min_points:
                 break
             src_m = b[mob_b][np.linspace(0, mob_b.sum() - 1, min(int(mob_b.sum()), 2500)).astype(int)]
-            fit = icp(src_m, a[mob_a], r, t, iterations=40, inlier_m=cfg.inlier_m, anchor=anchor, rotate=rotate)
+            fit = icp(src_m, a[mob_a], r, t, iterations=iterations, inlier_m=cfg.inlier_m, anchor=anchor,
+                      rotate=rotate)
             r, t = fit.rotation, fit.translation
         if fit is not None and rotation_angle(r) <= max_rotation:
             results.append((score(r, t), -fit.rmse_m, fit))
-            if fit.inlier_ratio >= cfg.early_inliers and fit.rmse_m <= cfg.max_rmse_m:
-                break  # a clean fit of the first candidate: the others cannot do much better
     if not results:
         return None
-    fit = max(results, key=lambda x: x[:2])[2]
-    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, trees, whole_part=True)
+    top = max(r[0] for r in results)
+    fit = max((r for r in results if r[0] >= top - cfg.score_tie), key=lambda r: r[1])[2]
+    return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache, whole_part=True,
+                                     seen=seen_spaces(b, a, eyes, cfg))
+
+
+def seen_spaces(b: np.ndarray, a: np.ndarray, eyes, cfg: GeometryConfig):
+    """(before, after) :class:`~houseditto.pipeline.visibility.SeenSpace`, or None when ``eyes``
+    (before eyes (V, 3), after eyes (V, 3)) is None."""
+    from houseditto.pipeline.visibility import SeenSpace
+
+    if eyes is None:
+        return None
+    return tuple(SeenSpace(xyz, e, cfg.seen_bin_rad, cfg.seen_tol_m) for xyz, e in zip((b, a), eyes))
 
 
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
-                         contact_after, cfg: GeometryConfig = GeometryConfig()) -> JointEstimate:
-    """The geometric stage (module docstring) seeded by the network's mask and motion."""
+                         contact_after, cfg: GeometryConfig = GeometryConfig(), eyes=None) -> JointEstimate:
+    """The geometric stage (module docstring) seeded by the network's mask and motion; ``eyes``:
+    the (before, after) camera positions (V, 3) when known (:func:`seen_spaces`)."""
     from houseditto.geometry import screw_from_motion
 
     b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
     c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
     r0, _ = motion_of(est)
     sets = [(est.mobile_before, est.mobile_after), changed_points(b, a, c0, c1, cfg)]
-    found = fit_moving_part(b, a, c0, c1, sets, cfg, extra_starts=[r0])
+    found = fit_moving_part(b, a, c0, c1, sets, cfg, extra_starts=[r0], eyes=eyes)
     if found is None:
         return est
     fit, mob_b, mob_a = found
@@ -355,7 +429,7 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
 
 
 def geometric_only(xyz_before, xyz_after, contact_before, contact_after,
-                   cfg: GeometryConfig = GeometryConfig()) -> JointEstimate:
+                   cfg: GeometryConfig = GeometryConfig(), eyes=None) -> JointEstimate:
     """The classical baseline, no network: change detection, then :func:`fit_moving_part` on the
     changed points alone, and the screw of that motion."""
     from houseditto.geometry import screw_from_motion
@@ -363,7 +437,7 @@ def geometric_only(xyz_before, xyz_after, contact_before, contact_after,
     b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
     c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
     cand_b, cand_a = changed_points(b, a, c0, c1, cfg)
-    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a)], cfg)
+    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a)], cfg, eyes=eyes)
     if found is None:
         return JointEstimate(PRISMATIC, unit(c1 - c0 + 1e-9), c0, float(np.linalg.norm(c1 - c0)), cand_b, cand_a,
                              "geometry", 0.0)

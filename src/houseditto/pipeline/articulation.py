@@ -18,6 +18,13 @@ from houseditto.types import JointEstimate
 GEOMETRY = GeometryConfig()
 
 
+def camera_eyes(before, after) -> tuple[np.ndarray, np.ndarray] | None:
+    """The (before, after) camera positions (V, 3) from two clouds' ``meta['camera_eyes']``, or None
+    when either cloud does not carry them (a user's recorded files may not)."""
+    eyes = [getattr(c, "meta", None) and c.meta.get("camera_eyes") for c in (before, after)]
+    return None if any(e is None or len(e) == 0 for e in eyes) else tuple(np.asarray(e, np.float64) for e in eyes)
+
+
 class ArticulationEstimator:
     def __init__(self, model, n_points: int = 1024, geometry: GeometryConfig | None = GEOMETRY, seed: int = 0):
         self.model = model.eval()
@@ -26,8 +33,9 @@ class ArticulationEstimator:
         self.seed = seed
 
     def estimate(self, before_xyz, before_rgb, after_xyz, after_rgb, contact_before, contact_after,
-                 centre) -> JointEstimate:
-        """All inputs world frame (metres); returns a world-frame :class:`JointEstimate`."""
+                 centre, eyes=None) -> JointEstimate:
+        """All inputs world frame (metres); returns a world-frame :class:`JointEstimate`. ``eyes``:
+        the (before, after) camera positions (V, 3), when known, for the geometric stage."""
         import torch
         from scipy.spatial import cKDTree
 
@@ -53,4 +61,4 @@ class ArticulationEstimator:
         if self.geometry is None:
             return est
         return refine_with_geometry(est, np.asarray(before_xyz, np.float64), np.asarray(after_xyz, np.float64),
-                                    contact_before, contact_after, self.geometry)
+                                    contact_before, contact_after, self.geometry, eyes)

@@ -197,9 +197,11 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
     The front's normal is carried along by each estimated motion (the grasp of the next round lies on
     the same front), which is steadier than a normal fitted at a point near the front's edge."""
     from houseditto.pipeline.aggregate import motion_of
+    from houseditto.pipeline.articulation import camera_eyes
 
     est = orient_opening(estimator.estimate(before.xyz, before.rgb, after.xyz, after.rgb, obs.contact_before,
-                                            obs.contact_after, point), obs.contact_before, obs.contact_after)
+                                            obs.contact_after, point, eyes=camera_eyes(before, after)),
+                         obs.contact_before, obs.contact_after)
     segment = mobile_segment(est, before.xyz, obs.contact_before)
     rounds = [(est, obs)]
     records = [interaction_record(est, point, normal, direction, obs.contact_before, obs.contact_after)]
@@ -229,7 +231,8 @@ def characterise(robot, estimator, point, normal, direction, before, after, obs,
             break
         after_r = robot.observe(p, n)
         est_r = orient_opening(estimator.estimate(before_r.xyz, before_r.rgb, after_r.xyz, after_r.rgb,
-                                                  obs_r.contact_before, obs_r.contact_after, p),
+                                                  obs_r.contact_before, obs_r.contact_after, p,
+                                                  eyes=camera_eyes(before_r, after_r)),
                                obs_r.contact_before, obs_r.contact_after)
         records.append(interaction_record(est_r, p, n, pull_dir, obs_r.contact_before, obs_r.contact_after))
         rounds.append((est_r, obs_r))

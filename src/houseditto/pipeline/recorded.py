@@ -76,6 +76,7 @@ def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
 def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_overlap: float = 0.3):
     """One :class:`DiscoveredPart` per moved part (interactions of one part merged)."""
     from houseditto.conventions import REVOLUTE, closest_point_on_line, unit
+    from houseditto.pipeline.articulation import camera_eyes
     from houseditto.pipeline.explore import (
         ExploreConfig,
         consolidate,
@@ -90,7 +91,8 @@ def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_
     for rec in interactions:
         b, a = rec.before, rec.after
         est = orient_opening(estimator.estimate(b.xyz, b.rgb, a.xyz, a.rgb, rec.contact_before, rec.contact_after,
-                                                rec.contact_before), rec.contact_before, rec.contact_after)
+                                                rec.contact_before, eyes=camera_eyes(b, a)),
+                             rec.contact_before, rec.contact_after)
         seg = mobile_segment(est, b.xyz, rec.contact_before)
         opened = a.xyz[est.mobile_after] if est.mobile_after.any() else seg
         centre = seg.mean(axis=0).astype(np.float64)
