@@ -232,9 +232,10 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, still_b, c0, seen[1]),
                                             side(a, tree_b, (a - t) @ r, still_a, c1, seen[0]))
     sides = [sides_b, sides_a]
-    masks = sliding_extension((b, a), sides, t, cfg, whole_part) if translation else [s[0] for s in sides]
+    lefts = (left_b, left_a)
+    masks = sliding_extension((b, a), sides, t, cfg, whole_part, lefts) if translation else [s[0] for s in sides]
     return tuple(attached_components(xyz, m, left, cfg.link_m, cfg.link_m)
-                 for xyz, m, left in zip((b, a), masks, (left_b, left_a)))
+                 for xyz, m, left in zip((b, a), masks, lefts))
 
 
 def footprint_masks(cross: list, cores: list, cell_m: float, inset_m: float) -> tuple[list, list]:
@@ -266,7 +267,8 @@ def footprint_masks(cross: list, cores: list, cell_m: float, inset_m: float) -> 
     return [lookup(grown, c) for c in cross], [lookup(shrunk, c) for c in cross]
 
 
-def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_part: bool = True) -> list[np.ndarray]:
+def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_part: bool = True,
+                      gone=None) -> list[np.ndarray]:
     """Mobile masks of a part translated by ``t``, grown over what point-to-point evidence cannot decide.
 
     A drawer's tray and sides, or a sliding panel's face, lie along the motion: moving them along
@@ -281,7 +283,9 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept
     when they come within ``4 link_m`` of the explained points (the front hides the tray just behind
     it). ``sides``: per cloud (core mask connected to the contact, distance if moved, distance if
-    still, mask of the points near the contact). ``whole_part=False`` (the points to fit) grows only
+    still, mask of the points near the contact); ``gone``: per cloud, points seen to have left their
+    place (:func:`motion_segmentation`), which widen the footprint — a front pulled out of the after
+    view is explained only where it is still seen. ``whole_part=False`` (the points to fit) grows only
     over surfaces along the motion within the span of the explained points: a revealed tray has no
     counterpart to fit, and what lies behind a thin front may as well be the carcass's shelves.
     """
@@ -295,7 +299,8 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     span = np.concatenate([s[c] for s, c in zip(along, cores)])
     if len(span) < cfg.min_points:
         return cores
-    inside, inset = footprint_masks(cross, cores, cfg.footprint_m, cfg.inset_m)
+    shown = cores if gone is None else [c | g for c, g in zip(cores, gone)]
+    inside, inset = footprint_masks(cross, shown, cfg.footprint_m, cfg.inset_m)
     undecided = []
     for on, within, (core, d_moved, d_still, near) in zip(inside, inset, sides):
         both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m) & on
