@@ -103,3 +103,27 @@ def test_classical_baseline_segments_and_fits_without_a_network(pulled_door):
     err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
                        joint.part_centre, mb, ma)
     assert err["type_ok"] and err["axis_deg"] < 3.0 and err["iou"] > 0.6
+
+
+def test_known_cameras_recover_a_drawer_pulled_out_of_the_after_view(tmp_path):
+    """The after view keeps the cameras of the before view: a drawer pulled 30 cm toward them leaves
+    its lower front and tray unmatched. With the cameras known, the places seen empty widen the part."""
+    from houseditto.assets.apartment import write_object_scene
+
+    with PyBulletWorld(load_scene(write_object_scene("base_cabinet", 0, tmp_path))) as world:
+        joint = world.joints[0]
+        assert joint.is_prismatic
+        before = observe_object(world, joint.part_centre, part_front_normal(world, joint))
+        point, normal, direction = opening_grasps(before, 0, joint)[0]
+        res = FloatingBallGripper(world).pull(point, normal, direction, 0.3)
+        after = observe_object(world, joint.part_centre, part_front_normal(world, joint))
+    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
+    errors = []
+    for eyes in (None, (before.camera_eyes, after.camera_eyes)):
+        est = geometric_only(before.cloud.xyz, after.cloud.xyz, res.observed.contact_before,
+                             res.observed.contact_after, eyes=eyes)
+        errors.append(joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
+                                   joint.part_centre, mb, ma))
+    blind, seeing = errors
+    assert seeing["axis_deg"] < 1.0 and abs(seeing["axis_deg"] - blind["axis_deg"]) < 0.05  # the fit is the same
+    assert seeing["iou"] > 0.7 and seeing["iou"] > blind["iou"] + 0.15

@@ -116,6 +116,18 @@ def test_recorded_input_errors_name_the_file(tmp_path):
     (tmp_path / "interactions.json").write_text("{oops")
     with pytest.raises(InputFileError, match=r"interactions\.json: not valid JSON"):
         load_interactions(tmp_path)
+    doc = json.loads((EXAMPLE / "interactions" / "interactions.json").read_text())
+    for rec in doc["interactions"]:
+        rec["before"], rec["after"] = (str(EXAMPLE / "interactions" / rec[k]) for k in ("before", "after"))
+    doc["interactions"][0]["eyes_before"] = [[0.0, 1.0, 2.0]]
+    (tmp_path / "interactions.json").write_text(json.dumps(doc))
+    # y up: the camera positions are turned z up like the clouds; the other clouds carry none
+    loaded = load_interactions(tmp_path)
+    assert loaded[0].before.meta["camera_eyes"] == [[0.0, -2.0, 1.0]] and "camera_eyes" not in loaded[0].after.meta
+    doc["interactions"][0]["eyes_before"] = [[0.0, 1.0]]
+    (tmp_path / "interactions.json").write_text(json.dumps(doc))
+    with pytest.raises(InputFileError, match=r"interaction 0: eyes_before must be a non-empty list"):
+        load_interactions(tmp_path)
 
 
 def test_cli_run_needs_both_scan_and_interactions(tmp_path):

@@ -8,8 +8,11 @@
 
 ``before``/``after``: partial clouds of the object around the contact, before and after it was
 moved (PLY, PCD or NPZ; paths relative to ``DIR``); ``contact_*``: where the hand touched the part
-and where that point ended up. ``up`` ("z" or "y") must match the scan's. Each interaction is
-estimated like a robot's (network + geometric stage); interactions of the same part merge.
+and where that point ended up; optional ``eyes_before``/``eyes_after``: the positions ([[x, y, z],
+...]) of the cameras each cloud was fused from — with them the geometric stage also uses where the
+cameras saw empty space (a part pulled out of view is still segmented whole). ``up`` ("z" or "y")
+must match the scan's. Each interaction is estimated like a robot's (network + geometric stage);
+interactions of the same part merge.
 """
 
 from __future__ import annotations
@@ -47,6 +50,20 @@ def _point(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray:
     return to_z_up(v[None], up)[0]
 
 
+def _eyes(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray | None:
+    from houseditto.scan_io import to_z_up
+
+    if key not in rec:
+        return None
+    try:
+        v = np.asarray(rec[key], dtype=np.float64)
+    except (TypeError, ValueError):
+        v = np.zeros((0, 0))
+    if v.ndim != 2 or v.shape[1:] != (3,) or len(v) == 0 or not np.isfinite(v).all():
+        raise InputFileError(path, f"interaction {i}: {key} must be a non-empty list of [x, y, z] camera positions")
+    return to_z_up(v, up)
+
+
 def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
     """Read ``folder/interactions.json`` and the clouds it names; problems raise :class:`InputFileError`."""
     from houseditto.io_utils import read_json_document
@@ -68,6 +85,9 @@ def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
             if key not in rec:
                 raise InputFileError(path, f"interaction {i}: missing {key!r}")
             clouds.append(read_cloud_file(path.parent / rec[key], up))
+            eyes = _eyes(path, i, rec, f"eyes_{key}", up)
+            if eyes is not None:
+                clouds[-1].meta["camera_eyes"] = eyes.tolist()
         out.append(RecordedInteraction(*clouds, _point(path, i, rec, "contact_before", up),
                                        _point(path, i, rec, "contact_after", up)))
     return out
