@@ -8,9 +8,10 @@ observe the part, pull it open from a ground-truth grasp as the data collection 
 again — the *explore* interaction — then from that state a *refinement* pull (the mobile point
 farthest from the axis, along ``u × r``, 5–40 cm, sometimes closing) and observe again. Clouds are
 the full 1 cm observation clouds the system sees (not the 4096-point training subsamples), with the
-positions of the cameras they were fused from, as the robot knows them. Each interaction is estimated by every method; metrics (:mod:`houseditto.eval.metrics`): mobile IoU over
-both clouds, axis angle error (deg), revolute position error at the part and line to line (m), state
-error (deg / m), type accuracy, and seconds per interaction. A second table: the full model's
+positions of the cameras they were fused from, as the robot knows them. Each interaction is
+estimated by every method; metrics (:mod:`houseditto.eval.metrics`): mobile IoU over both clouds,
+axis angle error (deg), revolute position error at the part and line to line (m), state error
+(deg / m), type accuracy, and seconds per interaction. A second table: the full model's
 training-step time and accuracy (network alone) at 1024 / 2048 / 4096 input points.
 """
 

@@ -9,9 +9,10 @@ Geometric stage (:func:`refine_with_geometry`): contact-anchored multi-start ICP
 (:func:`fit_moving_part`, seeded also by the network's motion) of two point
 sets — the points the network calls mobile, and the points that changed between the clouds (no
 counterpart within ``change_m``). The better fit (explained fraction, near-ties by residual)
-replaces the network's joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤ ``max_rmse_m`` — its motion
-re-segments both clouds (a point is mobile when the motion explains it better than staying put),
-and the result records which stage won. :func:`geometric_only` is the change-detection fit alone:
+replaces the network's joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤
+``max_rmse_m`` — its motion re-segments both clouds (a point is mobile when the motion explains it
+better than staying put; with the cameras known, also where they saw its place empty), and the
+result records which stage won. :func:`geometric_only` is the change-detection fit alone:
 the classical baseline.
 """
 
@@ -195,11 +196,13 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
                         cfg: GeometryConfig, cache=None, whole_part: bool = False,
                         seen=None) -> tuple[np.ndarray, np.ndarray]:
     """Mobile masks of both clouds given the part's motion ``x ↦ R x + t``: a point is mobile when
-    the motion explains it better (by ``margin_m``) than staying put, within ``reach_m`` of the
-    contact, and connected to the contact (:func:`contact_component`); a translation's masks are
-    extended over the surfaces it slides along (:func:`sliding_extension`) — the points to fit. With
-    ``whole_part`` (the segmentation reported): within ``segment_reach_m``, and extended over what
-    neither cloud explains too. ``cache``: :func:`segmentation_cache` of the clouds.
+    the motion explains it better (by ``margin_m``) than staying put — carried within ``4 inlier_m``
+    of the other cloud by a rotation, whose fit error grows with the distance from the hinge, within
+    ``inlier_m`` by a translation — within ``reach_m`` of the contact, and connected to the contact
+    (:func:`contact_component`); a translation's masks are extended over the surfaces it slides
+    along (:func:`sliding_extension`) — the points to fit. With ``whole_part`` (the segmentation
+    reported): within ``segment_reach_m``, and extended over what neither cloud explains too.
+    ``cache``: :func:`segmentation_cache` of the clouds.
 
     ``seen``: the clouds' :class:`~houseditto.pipeline.visibility.SeenSpace` (before, after), when
     their cameras are known. Then, in the reported segmentation, a point whose place the other
@@ -213,7 +216,7 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     bound = 4 * cfg.inlier_m  # farther than this: neither explains the point
     reach_m = cfg.segment_reach_m if whole_part else cfg.reach_m
     translation = rotation_angle(r) < np.deg2rad(cfg.revolute_min_deg) and np.linalg.norm(t) > cfg.change_m
-    fits = cfg.inlier_m if translation else bound  # a translation's fit error does not grow with distance
+    fits = cfg.inlier_m if translation else bound
 
     def side(src, tree, moved, d_still, contact, other_seen):
         near = (np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg)
@@ -281,9 +284,10 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     part's extent along ``u``: the span of the explained points of both clouds (in the before
     frame), open on the side where the undecided points lie when that span is a front thinner than
     ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept
-    when they come within ``4 link_m`` of the explained points (the front hides the tray just behind
-    it). ``sides``: per cloud (core mask connected to the contact, distance if moved, distance if
-    still, mask of the points near the contact); ``gone``: per cloud, points seen to have left their
+    when they come within ``4 link_m`` of the explained points, ``8 link_m`` with ``whole_part`` (the
+    front, or the carcass rail above it, hides the tray just behind it). ``sides``: per cloud (core
+    mask connected to the contact, distance if moved, distance if still, mask of the points near the
+    contact); ``gone``: per cloud, points seen to have left their
     place (:func:`motion_segmentation`), which widen the footprint — a front pulled out of the after
     view is explained only where it is still seen. ``whole_part=False`` (the points to fit) grows only
     over surfaces along the motion within the span of the explained points: a revealed tray has no
@@ -313,7 +317,8 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
             lo = -np.inf
         else:
             hi = np.inf
-    return [attached_components(xyz, core, m & (s >= lo) & (s <= hi), cfg.link_m, (8 if whole_part else 4) * cfg.link_m)
+    attach_m = (8 if whole_part else 4) * cfg.link_m
+    return [attached_components(xyz, core, m & (s >= lo) & (s <= hi), cfg.link_m, attach_m)
             for xyz, core, m, s in zip(clouds, cores, undecided, along)]
 
 
@@ -354,8 +359,8 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     most, the one with the lowest residual wins: on val interactions the residual picks the better
     axis wherever the network's and the change-detection candidates disagree. Returns (fit,
     mobile_before, mobile_after — the whole part's segmentation), or None without a usable
-    candidate set. ``eyes``: the clouds' camera positions, for the final
-    segmentation (:func:`seen_spaces`).
+    candidate set. ``eyes``: the clouds' camera positions, for the final segmentation
+    (:func:`seen_spaces`).
     """
     from scipy.spatial import cKDTree
 
