@@ -356,7 +356,8 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     clouds (:func:`motion_segmentation`) and ICP of the mobile before points onto the mobile after
     points refines it (twice, re-segmenting in between; a motion chosen without rotation is refined
     as a translation). Of the candidates whose refined motion explains within ``score_tie`` of the
-    most, the one with the lowest residual wins: on val interactions the residual picks the better
+    most — among those whose fit is acceptable (``min_inliers``, ``max_rmse_m``), when any is — the
+    one with the lowest residual wins: on val interactions the residual picks the better
     axis wherever the network's and the change-detection candidates disagree. Returns (fit,
     mobile_before, mobile_after — the whole part's segmentation), or None without a usable
     candidate set. ``eyes``: the clouds' camera positions, for the final segmentation
@@ -399,8 +400,9 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
             results.append((score(r, t), -fit.rmse_m, fit))
     if not results:
         return None
-    top = max(r[0] for r in results)
-    fit = max((r for r in results if r[0] >= top - cfg.score_tie), key=lambda r: r[1])[2]
+    pool = [r for r in results if _good(r[2], cfg)] or results  # an acceptable fit beats a better-scoring poor one
+    top = max(r[0] for r in pool)
+    fit = max((r for r in pool if r[0] >= top - cfg.score_tie), key=lambda r: r[1])[2]
     return fit, *motion_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache, whole_part=True,
                                      seen=seen_spaces(b, a, eyes, cfg))
 
