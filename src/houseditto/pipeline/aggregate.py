@@ -346,11 +346,12 @@ def _good(fit, cfg: GeometryConfig) -> bool:
     return fit.inlier_ratio >= cfg.min_inliers and fit.rmse_m <= cfg.max_rmse_m
 
 
-def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_starts=(), eyes=None):
+def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
-    For each candidate (before mask, after mask): a translation-only ICP from the contact's
-    displacement, the starts of :func:`~houseditto.geometry.motion_starts` and their coarse anchored
+    For each candidate (before mask, after mask, extra start rotations): a translation-only ICP from
+    the contact's displacement, the starts of :func:`~houseditto.geometry.motion_starts` (with the
+    candidate's extra starts — the network's motion for its own mask) and their coarse anchored
     ICP onto the candidate, all rotating at most ``max_rotation_deg``; the motion that explains most
     of the scene (:func:`explained_fraction`; near-ties go to the smaller rotation) re-segments both
     clouds (:func:`motion_segmentation`) and ICP of the mobile before points onto the mobile after
@@ -372,7 +373,7 @@ def fit_moving_part(b, a, c0, c1, candidate_sets, cfg: GeometryConfig, extra_sta
     anchor = (c0, c1, 0.1)
     cache = segmentation_cache(b, a, cfg)
     results = []
-    for mb, ma in candidate_sets:
+    for mb, ma, extra_starts in candidates:
         if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
             continue
         src = b[mb][np.linspace(0, mb.sum() - 1, min(int(mb.sum()), 300)).astype(int)]
@@ -426,8 +427,8 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
     b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
     c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
     r0, _ = motion_of(est)
-    sets = [(est.mobile_before, est.mobile_after), changed_points(b, a, c0, c1, cfg)]
-    found = fit_moving_part(b, a, c0, c1, sets, cfg, extra_starts=[r0], eyes=eyes)
+    candidates = [(est.mobile_before, est.mobile_after, [r0]), (*changed_points(b, a, c0, c1, cfg), ())]
+    found = fit_moving_part(b, a, c0, c1, candidates, cfg, eyes=eyes)
     if found is None:
         return est
     fit, mob_b, mob_a = found
@@ -449,7 +450,7 @@ def geometric_only(xyz_before, xyz_after, contact_before, contact_after,
     b, a = np.asarray(xyz_before, np.float64), np.asarray(xyz_after, np.float64)
     c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
     cand_b, cand_a = changed_points(b, a, c0, c1, cfg)
-    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a)], cfg, eyes=eyes)
+    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a, ())], cfg, eyes=eyes)
     if found is None:
         return JointEstimate(PRISMATIC, unit(c1 - c0 + 1e-9), c0, float(np.linalg.norm(c1 - c0)), cand_b, cand_a,
                              "geometry", 0.0)
