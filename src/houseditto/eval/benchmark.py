@@ -280,9 +280,10 @@ TARGETS = [  # (label, table, method, key, target, higher is better, why a miss 
     ("coverage revolute > 30°", "table1", "ours", "revolute_30", 0.80, True,
      "doors blocked by a neighbour or pulled close to the hinge open less than 30°"),
     ("mobile IoU", "table2", "ours", "iou", 0.90, True,
-     "points of the part seen in one cloud only — a door's far edge leaving the view as it swings, the "
-     "strip a neighbour hides once a drawer is out — cannot be explained by the motion; the "
-     "static strip an opened part covers reads as moved"),
+     "points of the part that only one cloud shows and whose place the other cloud's cameras could not "
+     "see — a door's far edge swinging out of view, a drawer's tray behind its front — stay unexplained, "
+     "and static surfaces along a drawer's motion (the carcass walls it slid between, revealed by the "
+     "opening) fit the motion as well as the drawer does"),
     ("prismatic axis (°)", "table2", "ours", "prismatic_axis_deg_mean", 2.0, False,
      "a drawer pulled at a slant fits a slanted translation"),
     ("revolute axis (°)", "table2", "ours", "revolute_axis_deg_mean", 2.0, False,
