@@ -78,8 +78,8 @@ class RecordingRobot:
             def estimate(self, *args, **kwargs):
                 est = estimator.estimate(*args, **kwargs)
                 ep = robot.episodes[-1]
-                ep["estimates"].append({"args": args, "kwargs": kwargs, "clouds": tuple(robot._clouds), "estimate": est,
-                                        "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
+                ep["estimates"].append({"args": args, "kwargs": kwargs, "clouds": tuple(robot._clouds),
+                                        "estimate": est, "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
                 return est
 
         return _Recording()
@@ -190,13 +190,14 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
                 if truth is None:
                     continue
                 before, after = rec["clouds"]
-                rows["ours, every round"].append(score_interaction(rec["estimate"], truth, before, after))
+                scored = score_interaction(rec["estimate"], truth, before, after)
+                rows["ours, every round"].append(scored)
                 if k > 0:
                     continue
+                rows["ours w/o refinement"].append(scored)
                 for name, m in methods.items():
                     rows[name].append(score_interaction(m.estimate(*rec["args"], **rec["kwargs"]), truth, before,
                                                         after))
-                rows["ours w/o refinement"].append(score_interaction(rec["estimate"], truth, before, after))
                 b_xyz, _, a_xyz, _, c0, c1, _ = rec["args"]
                 rows["classical geometric fit"].append(score_interaction(
                     geometric_only(b_xyz, a_xyz, c0, c1, eyes=rec["kwargs"].get("eyes")), truth, before, after))
