@@ -21,8 +21,8 @@ GEOMETRY = GeometryConfig()
 def camera_eyes(before, after) -> tuple[np.ndarray, np.ndarray] | None:
     """The (before, after) camera positions (V, 3) from two clouds' ``meta['camera_eyes']``, or None
     when either cloud does not carry them (a user's recorded files may not)."""
-    eyes = [getattr(c, "meta", None) and c.meta.get("camera_eyes") for c in (before, after)]
-    return None if any(e is None or len(e) == 0 for e in eyes) else tuple(np.asarray(e, np.float64) for e in eyes)
+    eyes = [c.meta.get("camera_eyes") for c in (before, after)]
+    return tuple(np.asarray(e, np.float64) for e in eyes) if all(eyes) else None
 
 
 class ArticulationEstimator:

@@ -34,7 +34,7 @@ class SeenSpace:
             look = unit(np.mean(v / np.maximum(dist, 1e-9)[:, None], axis=0))
             e1 = unit(np.cross(look, [0.0, 0.0, 1.0] if abs(look[2]) < 0.9 else [1.0, 0.0, 0.0]))
             frame = np.stack([look, e1, np.cross(look, e1)])
-            ij, ok = self._pixels(v, frame)
+            ij, ok = self._pixels(v, dist, frame)
             if not ok.any():
                 continue
             lo = ij[ok].min(axis=0)
@@ -47,9 +47,10 @@ class SeenSpace:
             grid[holes] = ndimage.minimum_filter(grid, size=3, mode="constant", cval=np.inf)[holes]
             self.views.append((eye, frame, lo, grid))
 
-    def _pixels(self, v: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _pixels(self, v: np.ndarray, dist: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bin indices (M, 2) of eye-relative points ``v`` at distances ``dist``, and which lie in view."""
         local = v @ frame.T
-        ok = local[:, 0] > 0.5 * np.linalg.norm(v, axis=1)  # within 60° of the look (wider than the cameras)
+        ok = local[:, 0] > 0.5 * dist  # within 60° of the look (wider than the cameras)
         with np.errstate(divide="ignore", invalid="ignore"):
             ij = np.floor(local[:, 1:] / local[:, :1] / self.bin_rad)
         return np.where(ok[:, None], ij, 0).astype(np.int64), ok
@@ -60,10 +61,11 @@ class SeenSpace:
         out = np.zeros(len(points), bool)
         for eye, frame, lo, grid in self.views:
             v = points - eye
-            ij, ok = self._pixels(v, frame)
+            dist = np.linalg.norm(v, axis=1)
+            ij, ok = self._pixels(v, dist, frame)
             k = ij - lo
             ok &= (k >= 0).all(axis=1) & (k < grid.shape).all(axis=1)
             depth = np.full(len(points), -np.inf)
             depth[ok] = grid[k[ok, 0], k[ok, 1]]
-            out |= np.isfinite(depth) & (depth > np.linalg.norm(v, axis=1) + self.tol_m)
+            out |= np.isfinite(depth) & (depth > dist + self.tol_m)
         return out
