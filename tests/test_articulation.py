@@ -96,6 +96,28 @@ def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
     assert err["axis_deg"] < 1.0 and err["pos_part_m"] < 0.02 and err["state_err"] < 1.0
 
 
+def test_an_unaccepted_fit_replaces_a_network_motion_that_explains_less(pulled_door):
+    """With acceptance out of reach, the fit still wins against a wrong network motion (marked
+    unaccepted), and loses to a network motion that explains the change as well as it does."""
+    from houseditto.pipeline.aggregate import UNACCEPTED_FIT, GeometryConfig
+
+    joint, before, after, res = pulled_door
+    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
+    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    strict = GeometryConfig(max_rmse_m=1e-6)
+    delta = res.truth.joint_deltas[joint.name]
+    poor = JointEstimate("revolute", np.array([0.2, 0.0, 1.0]) / np.linalg.norm([0.2, 0, 1]), joint.pivot + 0.1,
+                         0.3, mb, ma, "network", 0.9)
+    right = JointEstimate("revolute", joint.axis * np.sign(delta), joint.pivot, abs(delta), mb, ma, "network", 0.9)
+    c0, c1 = res.observed.contact_before, res.observed.contact_after
+    fitted = refine_with_geometry(poor, b, a, c0, c1, strict)
+    assert fitted.source == UNACCEPTED_FIT
+    err = joint_errors(fitted, joint.joint_type, joint.axis, joint.pivot, delta, joint.part_centre, mb, ma)
+    assert err["axis_deg"] < 1.0 and err["pos_part_m"] < 0.02
+    kept = refine_with_geometry(right, b, a, c0, c1, strict)
+    assert kept.source == "network" and np.allclose(kept.axis, right.axis)
+
+
 def test_classical_baseline_segments_and_fits_without_a_network(pulled_door):
     joint, before, after, res = pulled_door
     mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0

@@ -84,6 +84,16 @@ def _cmd_collect(args) -> int:
     return 0
 
 
+def _cmd_mine(args) -> int:
+    from houseditto.data.mining import MineConfig, mine
+
+    weights = args.weights or str(_default_weights("affordance.pt"))
+    t = mine(args.out, MineConfig(args.data, weights), args.scenes, args.workers, progress=not args.quiet)
+    _say(args, f"{args.out}: {t['scenes']} scenes, {t['hotspots']} hotspots tried ({t['positives']} moved a part), "
+               f"{t['failed']} failed")
+    return 0
+
+
 def _cmd_data_stats(args) -> int:
     from houseditto.data.stats import dataset_stats, format_stats
 
@@ -99,7 +109,8 @@ def _cmd_train_affordance(args) -> int:
     cfg = replace(AffordanceTrainConfig(), data=tuple(args.data), val=tuple(args.val), out=args.out,
                   label=args.label, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                   n_points=args.points, blocks_per_scene=args.blocks_per_scene, seed=args.seed,
-                  threads=args.threads, max_minutes=args.max_minutes, init=args.init or "")
+                  threads=args.threads, max_minutes=args.max_minutes, init=args.init or "",
+                  mined=tuple(args.mined))
     history = train_affordance(cfg, progress=not args.quiet)
     if history:
         last = history[-1]
@@ -265,6 +276,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--prismatic-m", type=float, default=None, help="a prismatic part moved past this counts (0.05)")
     s.set_defaults(func=_cmd_collect)
 
+    s = sub.add_parser("mine", help="hard examples: pull a model's own hotspots on training scans (resumable)")
+    s.add_argument("--data", default="data/train", help="a dataset folder written by `houseditto collect`")
+    s.add_argument("--weights", default=None, help="affordance weights whose hotspots are tried (default: shipped)")
+    s.add_argument("--scenes", type=_parse_range, default=None, help="positions START:END in the dataset (all)")
+    s.add_argument("--out", required=True, help="hard-example folder (rerun to resume)")
+    s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    s.set_defaults(func=_cmd_mine)
+
     s = sub.add_parser("train", help="train a network (CPU; rerun with the same --out to resume)")
     train_sub = s.add_subparsers(dest="model", required=True, metavar="MODEL")
     t = train_sub.add_parser("affordance", help="the affordance network (self-supervised or annotation labels)")
@@ -274,6 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--label", choices=["tried", "tried-static", "annotation"], default="tried",
                    help="tried: pull outcomes only; tried-static: plus every static point as a known negative "
                         "(a pull on static geometry cannot move a part); annotation: every part point positive")
+    t.add_argument("--mined", nargs="*", default=[], help="hard-example folder(s) from `houseditto mine`")
     t.add_argument("--init", default=None, help="start from these weights (fine-tuning)")
     t.add_argument("--epochs", type=int, default=12)
     t.add_argument("--batch-size", type=int, default=8)

@@ -230,7 +230,9 @@ class JointEstimate:
 
     ``axis`` (3,) unit, pointing so that ``state`` (rad or m) is the observed change, ≥ 0;
     ``pivot`` (3,) m on the axis (revolute); ``mobile_before`` / ``mobile_after`` (N,) bool masks over
-    the observation clouds; ``source``: which stage produced the joint ('network', 'geometry');
+    the observation clouds; ``source``: which stage produced the joint ('network', 'geometry', or
+    'geometry, unaccepted': a fit that failed acceptance but explains the observed change better
+    than the network's motion);
     ``fit_rmse_m`` / ``fit_inlier_ratio``: the geometric fit's quality (NaN when not run).
     """
 

@@ -53,10 +53,10 @@ def code_version() -> str:
     return f"{__version__}+{sha}" if sha else __version__
 
 
-def _local(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Iterator[SceneOutcome]:
+def _local(job: Callable, root: str, seeds: list[int], cfg, workers: int) -> Iterator[SceneOutcome]:
     if workers <= 1:
         for s in seeds:
-            yield collect_one(root, s, cfg)
+            yield job(root, s, cfg)
         return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -65,7 +65,7 @@ def _local(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Ite
     pending = list(seeds)
     while pending:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = {pool.submit(collect_one, root, s, cfg): s for s in pending}
+            futures = {pool.submit(job, root, s, cfg): s for s in pending}
             try:
                 for fut in as_completed(futures):
                     pending.remove(futures[fut])
@@ -78,14 +78,14 @@ def _local(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Ite
                             yield SceneOutcome(s, False, "worker process died")
 
 
-def _ray(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Iterator[SceneOutcome]:
+def _ray(job: Callable, root: str, seeds: list[int], cfg, workers: int) -> Iterator[SceneOutcome]:
     try:
         import ray
     except ImportError:
         raise HousedittoError("the Ray executor needs the 'ray' extra: pip install 'houseditto[ray]'") from None
     if not ray.is_initialized():
         ray.init(ignore_reinit_error=True, log_to_driver=False)
-    task = ray.remote(collect_one)
+    task = ray.remote(job)
     refs = [task.remote(root, s, cfg) for s in seeds]
     while refs:
         ready, refs = ray.wait(refs, num_returns=1)
@@ -95,11 +95,29 @@ def _ray(root: str, seeds: list[int], cfg: CollectConfig, workers: int) -> Itera
 EXECUTORS: dict[str, Callable[..., Iterator[SceneOutcome]]] = {"local": _local, "ray": _ray}
 
 
+def run_scenes(job: Callable, root: Path, seeds: list[int], cfg, workers: int, desc: str, progress: bool,
+               executor: str = "local") -> None:
+    """Run ``job(root, seed, cfg) -> SceneOutcome`` for every seed whose shard ``root`` lacks (a
+    resume skips finished scenes), with a progress bar; failures are reported, never fatal."""
+    from tqdm import tqdm
+
+    if executor not in EXECUTORS:
+        raise HousedittoError(f"unknown executor {executor!r}; choose from {', '.join(EXECUTORS)}")
+    todo = [s for s in seeds if s not in done_seeds(root)]
+    bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), desc=desc, unit="scene", disable=not progress)
+    failed = 0
+    for outcome in EXECUTORS[executor](job, str(root), todo, cfg, workers):
+        failed += not outcome.ok
+        bar.set_postfix(failed=failed)
+        if not outcome.ok:
+            tqdm.write(f"scene {outcome.seed} skipped: {outcome.message}")
+        bar.update(1)
+    bar.close()
+
+
 def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig | None = None,
             executor: str = "local", workers: int = 2, progress: bool = True) -> dict:
     """Collect ``seeds`` (already split-offset scene seeds) into ``out``; returns the manifest."""
-    from tqdm import tqdm
-
     cfg = CollectConfig() if cfg is None else cfg
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
@@ -112,19 +130,7 @@ def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig | 
                                   "use a new --out folder")
     else:
         atomic_write_json(cfg_path, config)
-    if executor not in EXECUTORS:
-        raise HousedittoError(f"unknown executor {executor!r}; choose from {', '.join(EXECUTORS)}")
-    todo = [s for s in seeds if s not in done_seeds(root)]
-    bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), desc=f"collect {split}", unit="scene",
-               disable=not progress)
-    failed = 0
-    for outcome in EXECUTORS[executor](str(root), todo, cfg, workers):
-        failed += not outcome.ok
-        bar.set_postfix(failed=failed)
-        if not outcome.ok:
-            tqdm.write(f"scene {outcome.seed} skipped: {outcome.message}")
-        bar.update(1)
-    bar.close()
+    run_scenes(collect_one, root, seeds, cfg, workers, f"collect {split}", progress, executor)
     manifest = build_manifest(root, cfg.to_dict(), split, seeds, code_version())
     write_manifest(root, manifest)
     return manifest

@@ -66,11 +66,14 @@ class AffordanceBlocks:
     Item: ``points`` (n, 6) float32 — xyz relative to the block centre in x, y (z kept: height above
     the floor) and rgb in [0, 1]; ``labels`` (n,) int64 — 1 moved, 0 did not, −1 never tried (ignored
     by the loss), 2 never tried but known not to move (label ``tried-static``). All points the robot
-    tried in the block are kept.
+    tried in the block are kept. ``mined``: folders of hard examples (:mod:`houseditto.data.mining`)
+    whose pull outcomes join a scene's tried points (a point tried both ways keeps the mined outcome).
     """
 
     def __init__(self, roots, n_points: int = 4096, block_m: float = 1.5, blocks_per_scene: int = 16,
-                 augment: Augment = Augment(), seed: int = 0, label: str = "tried"):
+                 augment: Augment = Augment(), seed: int = 0, label: str = "tried", mined=()):
+        from houseditto.data.mining import load_mined
+
         self.roots = [Path(r) for r in ([roots] if isinstance(roots, str | Path) else roots)]
         self.n_points, self.block_m, self.per_scene = n_points, block_m, blocks_per_scene
         self.augment, self.seed, self.epoch = augment, seed, 0
@@ -83,8 +86,10 @@ class AffordanceBlocks:
                 z = load_shard(root, s)
                 labels = np.full(len(z["aff_xyz"]), -1, np.int8)
                 labels[z["aff_try_index"]] = z["aff_try_label"]
+                mined_index, mined_label = load_mined(mined, s)
+                labels[mined_index] = mined_label
                 self.scenes.append({"xyz": z["aff_xyz"], "rgb": z["aff_rgb"], "labels": labels,
-                                    "tried": z["aff_try_index"], "part": z["aff_part_index"]})
+                                    "tried": np.flatnonzero(labels >= 0), "part": z["aff_part_index"]})
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch

@@ -76,8 +76,8 @@ def explore_scene(seed: int, cfg: CollectConfig) -> dict:
             normals = estimate_normals(scan.xyz, eyes, at=idx)
             gripper = FloatingBallGripper(world, PullConfig(distance_m=cfg.pull_m))
             start = world.save_state()
-            outcome = _try_points(world, gripper, start, scan.xyz[idx].astype(np.float64), normals, cfg)
-            labels = _labels(outcome, world.joints, cfg)
+            outcome = pull_points(world, gripper, start, scan.xyz[idx].astype(np.float64), normals, cfg)
+            labels = pull_labels(outcome, world.joints, cfg)
             samples = _articulation_samples(world, gripper, start, scan, idx, normals, outcome, labels, cfg, rng)
             joints = [j.to_dict() for j in world.joints]
         finally:
@@ -109,7 +109,7 @@ def _sample_try_points(scan, structure_ids, cfg: CollectConfig, rng) -> np.ndarr
     return np.sort(np.concatenate(picked)).astype(np.int64)
 
 
-def _try_points(world, gripper, start, points, normals, cfg: CollectConfig) -> dict:
+def pull_points(world, gripper, start, points, normals, cfg: CollectConfig) -> dict:
     """Pull every point in every direction from the start state; raw outcome arrays (T, D)."""
     t, d = len(points), len(cfg.directions)
     grasped = np.zeros((t, d), bool)
@@ -141,7 +141,7 @@ def _largest_motion(deltas: dict, joints, cfg: CollectConfig):
     return best
 
 
-def _labels(outcome: dict, joints, cfg: CollectConfig) -> np.ndarray:
+def pull_labels(outcome: dict, joints, cfg: CollectConfig) -> np.ndarray:
     """(T,) 1 when any direction moved a part past the thresholds, else 0."""
     return relabel(outcome["part"], outcome["delta"], [j.is_prismatic for j in joints], cfg.revolute_deg,
                    cfg.prismatic_m)

@@ -12,8 +12,10 @@ counterpart within ``change_m``). The better fit (explained fraction, near-ties 
 replaces the network's joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤
 ``max_rmse_m`` — its motion re-segments both clouds (a point is mobile when the motion explains it
 better than staying put; with the cameras known, also where they saw its place empty), and the
-result records which stage won. :func:`geometric_only` is the change-detection fit alone:
-the classical baseline.
+result records which stage won. A fit that fails acceptance still replaces the network's joint when
+it explains more of the scene than the network's motion does (by > ``score_tie``; source
+:data:`UNACCEPTED_FIT`, which refinement and merging do not count as accepted).
+:func:`geometric_only` is the change-detection fit alone: the classical baseline.
 """
 
 from __future__ import annotations
@@ -57,6 +59,11 @@ class GeometryConfig:
     seen_bin_rad: float = 0.012
     seen_tol_m: float = 0.03
     max_rotation_deg: float = 150.0
+
+
+UNACCEPTED_FIT = "geometry, unaccepted"
+"""``JointEstimate.source`` of a fit that failed acceptance yet explains more of the scene than the
+network's motion: its joint is kept, but refinement and merging treat it as unaccepted."""
 
 
 def consensus(xyz_before: np.ndarray, xyz_after: np.ndarray, out: dict, variant: str = "full") -> JointEstimate:
@@ -432,12 +439,16 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
     if found is None:
         return est
     fit, mob_b, mob_a = found
+    source = "geometry"
     if not _good(fit, cfg):
-        return replace(est, fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
+        score = explained_fraction(b, a, c0, cfg)
+        if score(fit.rotation, fit.translation) <= score(*motion_of(est)) + cfg.score_tie:
+            return replace(est, fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
+        source = UNACCEPTED_FIT  # a poor fit that still explains the scene better than the network's motion
     centre = b[mob_b].mean(axis=0) if mob_b.any() else c0
     screw = screw_from_motion(fit.rotation, fit.translation, centre, np.deg2rad(cfg.revolute_min_deg))
     return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
-                   mobile_before=mob_b, mobile_after=mob_a, source="geometry", fit_rmse_m=fit.rmse_m,
+                   mobile_before=mob_b, mobile_after=mob_a, source=source, fit_rmse_m=fit.rmse_m,
                    fit_inlier_ratio=fit.inlier_ratio)
 
 

@@ -25,6 +25,8 @@ from houseditto.train.loop import RunConfig
 class AffordanceTrainConfig(RunConfig):
     out: str = "runs/affordance"
     label: str = "tried"
+    mined: tuple[str, ...] = ()
+    """Hard-example folders (``houseditto mine``) whose pull outcomes join the training tries."""
     init: str = ""
     """Start from these weights (a checkpoint or shipped weights) instead of random; ignored on resume."""
     n_points: int = 2048
@@ -121,7 +123,7 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     out.mkdir(parents=True, exist_ok=True)
     _set_seed(cfg.seed)
     train_ds = AffordanceBlocks(list(cfg.data), cfg.n_points, cfg.block_m, cfg.blocks_per_scene, seed=cfg.seed,
-                                label=cfg.label)
+                                label=cfg.label, mined=cfg.mined)
     val_ds = AffordanceBlocks(list(cfg.val), cfg.n_points, cfg.block_m, cfg.val_blocks_per_scene, NO_AUGMENT,
                               seed=cfg.seed + 1)
     val_loader = DataLoader(val_ds, batch_size=cfg.batch_size, shuffle=False)

@@ -1,0 +1,163 @@
+"""``houseditto mine``: the robot tries its own hotspots on training scenes — hard examples.
+
+Random tries (``houseditto collect``) label where pulling works at random surface points. A model
+trained on them still scores look-alike static surfaces — a sliding wardrobe's fixed panel, a
+fridge's side, a counter's front — as high as real fronts, because random tries rarely land on
+exactly those. Mining runs a model over each stored training scan, takes its point-NMS hotspots
+(the system's settings), pulls each from the scanned state in the paper's three directions (the
+collector's own pull and labelling code), and stores the outcomes as extra tried points of that
+scene; ``houseditto train affordance --mined DIR`` fine-tunes on both. Only pull outcomes are
+needed, no renders: a scene costs one whole-scan prediction and a few hundred pulls.
+
+Layout::
+
+    DIR/config.json                  dataset, weights (+ SHA256), NMS settings (a resume must match)
+    DIR/shards/scene_0000012.npz     try_index (into the stored scan), try_normal, try_score, try_label
+    DIR/shards/scene_0000012.json    its summary; written after the .npz, so its presence = done
+    DIR/failures/scene_0000013.json  why a scene was skipped
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.data.collect import SceneOutcome, run_scenes
+from houseditto.data.storage import done_seeds, load_shard, read_manifest, shard_stem
+from houseditto.errors import HousedittoError, InputFileError
+from houseditto.io_utils import atomic_save_npz, atomic_write_json
+from houseditto.pipeline.hotspots import NMSConfig
+
+
+@dataclass(frozen=True)
+class MineConfig:
+    """Where the hard examples come from: the ``weights`` whose hotspots are tried, and their NMS."""
+
+    data: str
+    weights: str
+    nms: NMSConfig = field(default_factory=NMSConfig)
+    threads: int = 1
+
+
+def collect_config_of(data_root: str | Path):
+    """The :class:`~houseditto.data.exploration.CollectConfig` a dataset was collected with (its pull
+    distance, directions, thresholds and scan cameras), read from its ``config.json``."""
+    from houseditto.data.exploration import CollectConfig
+    from houseditto.sim.sensing import ScanConfig
+    from houseditto.train.checkpoint import config_from_dict
+
+    path = Path(data_root) / "config.json"
+    try:
+        c = json.loads(path.read_text())["collect"]
+    except (OSError, ValueError, KeyError):
+        raise InputFileError(path, "missing or unreadable; not a dataset written by `houseditto collect`") from None
+    return replace(config_from_dict(CollectConfig, {k: v for k, v in c.items() if k not in ("scan", "observe")}),
+                   scan=config_from_dict(ScanConfig, c["scan"]))
+
+
+def mine_scene(seed: int, cfg: MineConfig) -> dict:
+    """Hotspots of ``cfg.weights`` on the stored scan of scene ``seed`` and the outcome of pulling each."""
+    import tempfile
+
+    import torch
+
+    from houseditto.assets.apartment import write_apartment
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.data.exploration import pull_labels, pull_points
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.hotspots import find_hotspots
+    from houseditto.sim.gripper import FloatingBallGripper, PullConfig
+    from houseditto.sim.sensing import scan_viewpoints
+    from houseditto.sim.world import PyBulletWorld
+    from houseditto.train.affordance import load_affordance_model
+    from houseditto.types import PointCloud
+
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    collect_cfg = collect_config_of(cfg.data)
+    z = load_shard(Path(cfg.data), seed)
+    scores = predict_affordance(load_affordance_model(cfg.weights), PointCloud(z["aff_xyz"], z["aff_rgb"]))
+    with tempfile.TemporaryDirectory(prefix=f"hd_mine_{seed}_") as tmp:
+        world = PyBulletWorld(load_scene(write_apartment(seed, tmp)))
+        try:
+            eyes = np.array([c.eye for c in scan_viewpoints(world, collect_cfg.scan)])
+            hotspots = find_hotspots(z["aff_xyz"], scores, eyes, cfg.nms)
+            idx = np.array([h.index for h in hotspots], np.int64)
+            normals = np.array([h.normal for h in hotspots], np.float64).reshape(-1, 3)
+            gripper = FloatingBallGripper(world, PullConfig(distance_m=collect_cfg.pull_m))
+            outcome = pull_points(world, gripper, world.save_state(), z["aff_xyz"][idx].astype(np.float64),
+                                  normals, collect_cfg)
+            labels = pull_labels(outcome, world.joints, collect_cfg)
+        finally:
+            world.close()
+    return {"try_index": idx.astype(np.int32), "try_normal": normals.astype(np.float32),
+            "try_score": np.array([h.score for h in hotspots], np.float32), "try_label": labels.astype(np.int8)}
+
+
+def mine_one(root: str, seed: int, cfg: MineConfig) -> SceneOutcome:
+    """Worker entry point: mine one scene and write its shard, or record why it failed."""
+    root_p = Path(root)
+    stem = shard_stem(seed)
+    try:
+        arrays = mine_scene(seed, cfg)
+        atomic_save_npz(root_p / "shards" / f"{stem}.npz", **arrays)
+        positives = int(arrays["try_label"].sum())
+        atomic_write_json(root_p / "shards" / f"{stem}.json",
+                          {"seed": seed, "hotspots": len(arrays["try_label"]), "positives": positives})
+        return SceneOutcome(seed, True, f"{positives} of {len(arrays['try_label'])} hotspots moved a part")
+    except Exception as exc:
+        atomic_write_json(root_p / "failures" / f"{stem}.json",
+                          {"seed": seed, "error": f"{exc.__class__.__name__}: {exc}",
+                           "traceback": traceback.format_exc()})
+        return SceneOutcome(seed, False, f"{exc.__class__.__name__}: {exc}")
+
+
+def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers: int = 2,
+         progress: bool = True) -> dict:
+    """Mine the dataset's scenes (``scenes``: positions in its shard list; default all) into ``out``,
+    resumably; returns the totals ``{"scenes", "hotspots", "positives", "failed"}``."""
+    from houseditto.data.datasets import dataset_seeds
+    from houseditto.train.checkpoint import sha256_of
+
+    root = Path(out)
+    seeds = dataset_seeds(cfg.data)
+    seeds = seeds if scenes is None else seeds[scenes.start:scenes.stop]
+    config = {"data": str(Path(cfg.data).resolve()), "weights": Path(cfg.weights).name,
+              "weights_sha256": sha256_of(cfg.weights), "nms": asdict(cfg.nms),
+              "thresholds": read_manifest(cfg.data)["thresholds"]}
+    cfg_path = root / "config.json"
+    if cfg_path.exists():
+        if json.loads(cfg_path.read_text()) != json.loads(json.dumps(config)):
+            raise HousedittoError(f"{cfg_path}: these hard examples were mined from another dataset, model or NMS; "
+                                  "use a new --out folder")
+    else:
+        root.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(cfg_path, config)
+    run_scenes(mine_one, root, seeds, cfg, workers, "mine", progress)
+    done = sorted(done_seeds(root) & set(seeds))
+    totals = {"scenes": len(done), "hotspots": 0, "positives": 0, "failed": len(seeds) - len(done)}
+    for s in done:
+        summary = json.loads((root / "shards" / f"{shard_stem(s)}.json").read_text())
+        totals["hotspots"] += summary["hotspots"]
+        totals["positives"] += summary["positives"]
+    return totals
+
+
+def load_mined(roots, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(indices into scene ``seed``'s stored scan, labels) mined for it in any of ``roots`` (empty
+    when none)."""
+    idx, lab = [np.zeros(0, np.int64)], [np.zeros(0, np.int8)]
+    for root in roots:
+        path = Path(root) / "shards" / f"{shard_stem(seed)}.npz"
+        if path.with_suffix(".json").is_file():
+            try:
+                z = np.load(path, allow_pickle=False)
+                idx.append(z["try_index"].astype(np.int64))
+                lab.append(z["try_label"].astype(np.int8))
+            except (OSError, ValueError, KeyError) as exc:
+                raise InputFileError(path, f"unreadable mined shard ({exc.__class__.__name__})") from None
+    return np.concatenate(idx), np.concatenate(lab)
