@@ -149,3 +149,33 @@ def test_known_cameras_recover_a_drawer_pulled_out_of_the_after_view(tmp_path):
     blind, seeing = errors
     assert seeing["axis_deg"] < 1.0 and abs(seeing["axis_deg"] - blind["axis_deg"]) < 0.05  # the fit is the same
     assert seeing["iou"] > 0.7 and seeing["iou"] > blind["iou"] + 0.15
+
+
+def test_a_sliding_panel_is_segmented_whole_wherever_it_is_grasped(tmp_path):
+    """A sliding wardrobe's panel moves along its own plane: only its two end strips change, it
+    reaches past the view, and sliding over the fixed panel makes that panel look carried along
+    itself. With the cameras known the whole panel, and not the fixed one, is the part."""
+    from houseditto.assets.apartment import write_object_scene
+    from houseditto.sim.gripper import pull_directions
+
+    ious = []
+    for seed in (1, 2):
+        with PyBulletWorld(load_scene(write_object_scene("sliding_wardrobe", seed, tmp_path / str(seed)))) as world:
+            joint, start = world.joints[0], world.save_state()
+            n = part_front_normal(world, joint)
+            probe = observe_object(world, joint.part_centre, n).cloud
+            panel = probe.xyz[probe.truth.part_index == 0].astype(np.float64)
+            for p in panel[np.random.default_rng(seed).choice(len(panel), 3, replace=False)]:
+                world.restore_state(start)
+                before = observe_object(world, p, n)
+                res = FloatingBallGripper(world).pull(p, n, pull_directions(n)["left"], 0.3)
+                after = observe_object(world, p, n)
+                assert abs(res.truth.joint_deltas[joint.name]) > 0.25
+                est = geometric_only(before.cloud.xyz, after.cloud.xyz, res.observed.contact_before,
+                                     res.observed.contact_after, eyes=(before.camera_eyes, after.camera_eyes))
+                err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
+                                   joint.part_centre, before.cloud.truth.part_index == 0,
+                                   after.cloud.truth.part_index == 0)
+                assert err["axis_deg"] < 0.5
+                ious.append(err["iou"])
+    assert np.mean(ious) > 0.93 and min(ious) > 0.85, ious

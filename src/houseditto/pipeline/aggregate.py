@@ -225,22 +225,31 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     translation = rotation_angle(r) < np.deg2rad(cfg.revolute_min_deg) and np.linalg.norm(t) > cfg.change_m
     fits = cfg.inlier_m if translation else bound
 
-    def side(src, tree, moved, d_still, contact, other_seen):
+    def side(src, tree, moved, d_still, other_still, contact, other_seen):
         near = (np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg)
         d_moved = np.full(len(src), bound)  # farther: clipped to bound
-        d_moved[near] = np.minimum(tree.query(moved[near], distance_upper_bound=bound)[0], bound)
+        landing = np.full(len(src), len(other_still))  # the other cloud's point the motion carries it to
+        d_moved[near], landing[near] = tree.query(moved[near], distance_upper_bound=bound)
+        d_moved = np.minimum(d_moved, bound)
         explained = near & (d_moved < fits) & (d_moved + cfg.margin_m < d_still)
-        left = np.zeros(len(src), bool)
+        left, covered = np.zeros(len(src), bool), np.zeros(len(src), bool)
         if other_seen is not None and whole_part:
             gone, lost = near & (d_still >= cfg.change_m), near & (d_moved >= cfg.change_m)
             gone[gone] = other_seen.seen_empty(src[gone])
             lost[lost] = other_seen.seen_empty(moved[lost])
             left = gone & ~lost
-        return (contact_component(src, explained, contact, cfg.link_m), d_moved, d_still, near), left
+            # explained, but its place is hidden rather than seen empty, and it lands where the other
+            # cloud did not change: a fixed panel the sliding one moved in front of, "carried" along
+            # itself onto itself
+            covered = explained & (d_still >= cfg.change_m) & ~gone
+            covered &= np.append(other_still, bound)[landing] < cfg.inlier_m
+        core = contact_component(src, explained, contact, cfg.link_m)
+        uncovered = contact_component(src, explained & ~covered, contact, cfg.link_m) if covered.any() else core
+        return (core, d_moved, d_still, near, uncovered), left
 
     seen = seen if seen is not None else (None, None)
-    (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, still_b, c0, seen[1]),
-                                            side(a, tree_b, (a - t) @ r, still_a, c1, seen[0]))
+    (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, still_b, still_a, c0, seen[1]),
+                                            side(a, tree_b, (a - t) @ r, still_a, still_b, c1, seen[0]))
     sides = [sides_b, sides_a]
     lefts = (left_b, left_a)
     masks = sliding_extension((b, a), sides, t, cfg, whole_part, lefts) if translation else [s[0] for s in sides]
@@ -277,6 +286,20 @@ def footprint_masks(cross: list, cores: list, cell_m: float, inset_m: float) -> 
     return [lookup(grown, c) for c in cross], [lookup(shrunk, c) for c in cross]
 
 
+def sliding_plane(core: np.ndarray, u: np.ndarray, cfg: GeometryConfig) -> tuple | None:
+    """(centroid, unit normal) of the explained points ``core`` (n, 3, before frame) when they form
+    a plane (thinner than ``inlier_m``) that contains the motion direction ``u`` within 10° — a
+    sliding panel, whose explained strips (the edge it uncovered, the edge it covered) say nothing
+    of its extent — else None."""
+    if len(core) < 3:
+        return None
+    pts = core[np.linspace(0, len(core) - 1, min(len(core), 2000)).astype(int)]
+    centroid = pts.mean(axis=0)
+    _, sv, vt = np.linalg.svd(pts - centroid, full_matrices=False)
+    thin = sv[2] / np.sqrt(len(pts)) < cfg.inlier_m
+    return (centroid, vt[2]) if thin and abs(float(vt[2] @ u)) < np.sin(np.deg2rad(10.0)) else None
+
+
 def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_part: bool = True,
                       gone=None) -> list[np.ndarray]:
     """Mobile masks of a part translated by ``t``, grown over what point-to-point evidence cannot decide.
@@ -292,9 +315,17 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     frame), open on the side where the undecided points lie when that span is a front thinner than
     ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept
     when they come within ``4 link_m`` of the explained points, ``8 link_m`` with ``whole_part`` (the
-    front, or the carcass rail above it, hides the tray just behind it). ``sides``: per cloud (core
-    mask connected to the contact, distance if moved, distance if still, mask of the points near the
-    contact); ``gone``: per cloud, points seen to have left their
+    front, or the carcass rail above it, hides the tray just behind it).
+
+    A *sliding panel* (with ``whole_part``: the explained points, less those merely covered, form a
+    plane containing ``u``, :func:`sliding_plane`) is different: its explained points are the strips
+    at its two ends, and it may reach past the view. Its mask grows over every point of that plane
+    within the footprint, however far along ``u``, and over nothing behind it.
+
+    ``sides``: per cloud (core mask connected to the contact, distance if moved, distance if still,
+    mask of the points near the contact, core less its *covered* points — explained only because a
+    surface sliding along itself lands on itself where its own place is hidden, not seen empty:
+    :func:`motion_segmentation`); ``gone``: per cloud, points seen to have left their
     place (:func:`motion_segmentation`), which widen the footprint — a front pulled out of the after
     view is explained only where it is still seen. ``whole_part=False`` (the points to fit) grows only
     over surfaces along the motion within the span of the explained points: a revealed tray has no
@@ -306,6 +337,11 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     e2 = np.cross(u, e1)
     cross = [np.stack([xyz @ e1, xyz @ e2], 1) for xyz in clouds]
     cores = [s[0] for s in sides]
+    plane = None
+    if whole_part:
+        uncovered = [s[4] for s in sides]
+        plane = sliding_plane(np.concatenate([clouds[0][uncovered[0]], clouds[1][uncovered[1]] - t]), u, cfg)
+        cores = uncovered if plane is not None else cores
     along = [clouds[0] @ u, clouds[1] @ u - d]  # before-frame coordinate along u
     span = np.concatenate([s[c] for s, c in zip(along, cores)])
     if len(span) < cfg.min_points:
@@ -313,12 +349,17 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     shown = cores if gone is None else [c | g for c, g in zip(cores, gone)]
     inside, inset = footprint_masks(cross, shown, cfg.footprint_m, cfg.inset_m)
     undecided = []
-    for on, within, (core, d_moved, d_still, near) in zip(inside, inset, sides):
+    for xyz, on, within, (_, d_moved, d_still, near, _), core, shift in zip(clouds, inside, inset, sides, cores,
+                                                                           (0.0, d)):
         both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m) & on
         neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m) & within & whole_part
+        if plane is not None:  # a sliding panel: its plane within the footprint, nothing behind it
+            both, neither = on & (np.abs((xyz - shift * u - plane[0]) @ plane[1]) < cfg.inlier_m), False
         undecided.append(near & (both | neither) & ~core)
     lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
-    if whole_part and hi - lo < cfg.thin_front_m:
+    if plane is not None:  # its explained strips lie at its ends: its extent is its connected plane
+        lo, hi = -np.inf, np.inf
+    elif whole_part and hi - lo < cfg.thin_front_m:
         pending = np.concatenate([s[m] for s, m in zip(along, undecided)])
         if len(pending) and np.median(pending) < np.median(span):
             lo = -np.inf
