@@ -179,3 +179,31 @@ def test_a_sliding_panel_is_segmented_whole_wherever_it_is_grasped(tmp_path):
                 assert err["axis_deg"] < 0.5
                 ious.append(err["iou"])
     assert np.mean(ious) > 0.93 and min(ious) > 0.85, ious
+
+
+def test_a_drawer_is_segmented_without_the_carcass_it_slides_in(tmp_path):
+    """Pulled from closed and pulled again when open: the tray, sides and back panel are the part;
+    the carcass walls, top and the cavity the drawer leaves are not."""
+    from houseditto.assets.apartment import write_object_scene
+
+    ious = []
+    with PyBulletWorld(load_scene(write_object_scene("drawer_chest", 1, tmp_path))) as world:
+        start = world.save_state()
+        for p, joint in enumerate(world.joints[:2]):
+            world.restore_state(start)
+            probe = observe_object(world, joint.part_centre, part_front_normal(world, joint))
+            point, normal, direction = opening_grasps(probe, p, joint)[0]
+            for distance in (0.2, 0.15):  # the robot's view: centred on the grasp, from closed, then from open
+                before = observe_object(world, point, normal)
+                res = FloatingBallGripper(world).pull(point, normal, direction, distance)
+                after = observe_object(world, point, normal)
+                assert abs(res.truth.joint_deltas[joint.name]) > 0.05
+                est = geometric_only(before.cloud.xyz, after.cloud.xyz, res.observed.contact_before,
+                                     res.observed.contact_after, eyes=(before.camera_eyes, after.camera_eyes))
+                err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
+                                   joint.part_centre, before.cloud.truth.part_index == p,
+                                   after.cloud.truth.part_index == p)
+                assert err["axis_deg"] < 1.0
+                ious.append(err["iou"])
+                point = np.asarray(res.observed.contact_after)
+    assert min(ious) > 0.85 and np.mean(ious) > 0.9, ious

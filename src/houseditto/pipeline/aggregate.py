@@ -21,6 +21,7 @@ it explains more of the scene than the network's motion does (by > ``score_tie``
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -186,6 +187,23 @@ def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, li
     return out
 
 
+class MotionEvidence(NamedTuple):
+    """What a motion says about one cloud's points (masks and distances, metres): ``core`` explained
+    and connected to the contact; ``explained`` anywhere; ``covered``: explained only because a
+    surface sliding along itself lands on itself (see :func:`motion_segmentation`); ``uncovered``:
+    the part of ``explained & ~covered`` connected to the contact; ``d_moved`` / ``d_still``:
+    distance to the other cloud when moved / staying put (clipped at ``4 inlier_m``); ``near``:
+    within reach."""
+
+    core: np.ndarray
+    explained: np.ndarray
+    covered: np.ndarray
+    uncovered: np.ndarray
+    d_moved: np.ndarray
+    d_still: np.ndarray
+    near: np.ndarray
+
+
 def segmentation_cache(b: np.ndarray, a: np.ndarray, cfg: GeometryConfig) -> tuple:
     """What :func:`motion_segmentation` needs of two clouds whatever the motion: their trees
     ``(cKDTree(a), cKDTree(b))`` and each point's distance to the other cloud (clipped at
@@ -245,14 +263,14 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
             covered &= np.append(other_still, bound)[landing] < cfg.inlier_m
         core = contact_component(src, explained, contact, cfg.link_m)
         uncovered = contact_component(src, explained & ~covered, contact, cfg.link_m) if covered.any() else core
-        return (core, d_moved, d_still, near, uncovered), left
+        return MotionEvidence(core, explained, covered, uncovered, d_moved, d_still, near), left
 
     seen = seen if seen is not None else (None, None)
     (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, still_b, still_a, c0, seen[1]),
                                             side(a, tree_b, (a - t) @ r, still_a, still_b, c1, seen[0]))
     sides = [sides_b, sides_a]
     lefts = (left_b, left_a)
-    masks = sliding_extension((b, a), sides, t, cfg, whole_part, lefts) if translation else [s[0] for s in sides]
+    masks = sliding_extension((b, a), sides, t, cfg, whole_part, lefts) if translation else [s.core for s in sides]
     return tuple(attached_components(xyz, m, left, cfg.link_m, cfg.link_m)
                  for xyz, m, left in zip((b, a), masks, lefts))
 
@@ -310,12 +328,15 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     explanations fit (within ``inlier_m``) or neither does (by ``change_m``) — are taken as mobile
     where they lie in the part's *footprint* (:func:`footprint_masks`, across ``u``, of the points
     the motion explains: a translation leaves those cross coordinates unchanged; points neither
-    explanation fits must lie ``inset_m`` inside it) and within the
-    part's extent along ``u``: the span of the explained points of both clouds (in the before
-    frame), open on the side where the undecided points lie when that span is a front thinner than
-    ``thin_front_m`` (a drawer's tray lies behind its front, however deep). Grown pieces are kept
-    when they come within ``4 link_m`` of the explained points, ``8 link_m`` with ``whole_part`` (the
-    front, or the carcass rail above it, hides the tray just behind it).
+    explanation fits — and, with ``whole_part``, points both fit — must lie ``inset_m`` inside it:
+    the carcass walls and top a drawer slides between lie at its front's edge) and within the
+    part's extent along ``u``. With ``whole_part``, explained pieces the surfaces along the motion cut
+    off from the contact (a drawer's back panel) join as well. The extent is the span of the
+    explained points of both clouds (in the before frame), open on the side where the undecided points
+    lie when that span is a front thinner than ``thin_front_m`` (a drawer's tray lies behind its front,
+    however deep). Grown pieces are kept when they come within ``4 link_m`` of the explained points,
+    ``8 link_m`` with ``whole_part`` (the front, or the carcass rail above it, hides the tray just
+    behind it).
 
     A *sliding panel* (with ``whole_part``: the explained points, less those merely covered, form a
     plane containing ``u``, :func:`sliding_plane`) is different: its explained points are the strips
@@ -336,26 +357,28 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     e1 = unit(np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0]))
     e2 = np.cross(u, e1)
     cross = [np.stack([xyz @ e1, xyz @ e2], 1) for xyz in clouds]
-    cores = [s[0] for s in sides]
+    cores = [s.core for s in sides]
     plane = None
     if whole_part:
-        uncovered = [s[4] for s in sides]
+        uncovered = [s.uncovered for s in sides]
         plane = sliding_plane(np.concatenate([clouds[0][uncovered[0]], clouds[1][uncovered[1]] - t]), u, cfg)
         cores = uncovered if plane is not None else cores
     along = [clouds[0] @ u, clouds[1] @ u - d]  # before-frame coordinate along u
-    span = np.concatenate([s[c] for s, c in zip(along, cores)])
-    if len(span) < cfg.min_points:
+    if sum(int(c.sum()) for c in cores) < cfg.min_points:
         return cores
     shown = cores if gone is None else [c | g for c, g in zip(cores, gone)]
     inside, inset = footprint_masks(cross, shown, cfg.footprint_m, cfg.inset_m)
-    undecided = []
-    for xyz, on, within, (_, d_moved, d_still, near, _), core, shift in zip(clouds, inside, inset, sides, cores,
-                                                                           (0.0, d)):
-        both = (d_moved < cfg.inlier_m) & (d_still < cfg.inlier_m) & on
-        neither = (d_moved >= cfg.change_m) & (d_still >= cfg.change_m) & within & whole_part
+    undecided, pieces = [], []
+    for xyz, on, within, ev, core, shift in zip(clouds, inside, inset, sides, cores, (0.0, d)):
+        both = (ev.d_moved < cfg.inlier_m) & (ev.d_still < cfg.inlier_m) & (within if whole_part else on)
+        neither = (ev.d_moved >= cfg.change_m) & (ev.d_still >= cfg.change_m) & within & whole_part
         if plane is not None:  # a sliding panel: its plane within the footprint, nothing behind it
             both, neither = on & (np.abs((xyz - shift * u - plane[0]) @ plane[1]) < cfg.inlier_m), False
-        undecided.append(near & (both | neither) & ~core)
+        # explained but cut off from the contact by surfaces along the motion: a drawer's back panel
+        pieces.append(ev.explained & ~ev.covered & on & ~core if whole_part and plane is None
+                      else np.zeros(len(xyz), bool))
+        undecided.append(ev.near & (both | neither | pieces[-1]) & ~core)
+    span = np.concatenate([s[c | x] for s, c, x in zip(along, cores, pieces)])
     lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
     if plane is not None:  # its explained strips lie at its ends: its extent is its connected plane
         lo, hi = -np.inf, np.inf
