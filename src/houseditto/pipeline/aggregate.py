@@ -60,6 +60,7 @@ class GeometryConfig:
     seen_bin_rad: float = 0.012
     seen_tol_m: float = 0.03
     max_rotation_deg: float = 150.0
+    facing_deg: float = 30.0
 
 
 UNACCEPTED_FIT = "geometry, unaccepted"
@@ -189,19 +190,25 @@ def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, li
 
 class MotionEvidence(NamedTuple):
     """What a motion says about one cloud's points (masks and distances, metres): ``core`` explained
-    and connected to the contact; ``explained`` anywhere; ``covered``: explained only because a
-    surface sliding along itself lands on itself (see :func:`motion_segmentation`); ``uncovered``:
-    the part of ``explained & ~covered`` connected to the contact; ``d_moved`` / ``d_still``:
-    distance to the other cloud when moved / staying put (clipped at ``4 inlier_m``); ``near``:
-    within reach."""
+    and connected to the contact; ``explained`` anywhere; ``uncovered``: the explained points
+    connected to the contact without those merely *covered* — explained only because a surface
+    sliding along itself lands on itself (see :func:`motion_segmentation`); ``d_moved`` /
+    ``d_still``: distance to the other cloud when moved / staying put (clipped at ``4 inlier_m``);
+    ``near``: within reach."""
 
     core: np.ndarray
     explained: np.ndarray
-    covered: np.ndarray
     uncovered: np.ndarray
     d_moved: np.ndarray
     d_still: np.ndarray
     near: np.ndarray
+
+
+def surface_normals(xyz: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Unsigned unit normals (PCA of 12 neighbours) of ``xyz[at]``, (len(at), 3)."""
+    from houseditto.geometry import estimate_normals
+
+    return estimate_normals(xyz, xyz[:1], at=at)
 
 
 def segmentation_cache(b: np.ndarray, a: np.ndarray, cfg: GeometryConfig) -> tuple:
@@ -243,13 +250,20 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     translation = rotation_angle(r) < np.deg2rad(cfg.revolute_min_deg) and np.linalg.norm(t) > cfg.change_m
     fits = cfg.inlier_m if translation else bound
 
-    def side(src, tree, moved, d_still, other_still, contact, other_seen):
+    def side(src, tree, moved, turn, other, d_still, other_still, contact, other_seen):
         near = (np.linalg.norm(src - contact, axis=1) < reach_m) & off_floor(src, cfg)
         d_moved = np.full(len(src), bound)  # farther: clipped to bound
         landing = np.full(len(src), len(other_still))  # the other cloud's point the motion carries it to
         d_moved[near], landing[near] = tree.query(moved[near], distance_upper_bound=bound)
         d_moved = np.minimum(d_moved, bound)
         explained = near & (d_moved < fits) & (d_moved + cfg.margin_m < d_still)
+        loose = np.flatnonzero(explained & (d_moved >= cfg.inlier_m))
+        if whole_part and rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg) and len(loose):
+            # carried only roughly onto the other cloud: it must land on a surface facing its way (a
+            # shelf revealed behind a door lands near the closed door, but crosswise)
+            faces = np.abs(np.einsum("ni,ni->n", surface_normals(src, loose) @ turn,
+                                     surface_normals(other, landing[loose])))
+            explained[loose[faces < np.cos(np.deg2rad(cfg.facing_deg))]] = False
         left, covered = np.zeros(len(src), bool), np.zeros(len(src), bool)
         if other_seen is not None and whole_part:
             gone, lost = near & (d_still >= cfg.change_m), near & (d_moved >= cfg.change_m)
@@ -263,11 +277,11 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
             covered &= np.append(other_still, bound)[landing] < cfg.inlier_m
         core = contact_component(src, explained, contact, cfg.link_m)
         uncovered = contact_component(src, explained & ~covered, contact, cfg.link_m) if covered.any() else core
-        return MotionEvidence(core, explained, covered, uncovered, d_moved, d_still, near), left
+        return MotionEvidence(core, explained, uncovered, d_moved, d_still, near), left
 
     seen = seen if seen is not None else (None, None)
-    (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, still_b, still_a, c0, seen[1]),
-                                            side(a, tree_b, (a - t) @ r, still_a, still_b, c1, seen[0]))
+    (sides_b, left_b), (sides_a, left_a) = (side(b, tree_a, b @ r.T + t, r.T, a, still_b, still_a, c0, seen[1]),
+                                            side(a, tree_b, (a - t) @ r, r, b, still_a, still_b, c1, seen[0]))
     sides = [sides_b, sides_a]
     lefts = (left_b, left_a)
     masks = sliding_extension((b, a), sides, t, cfg, whole_part, lefts) if translation else [s.core for s in sides]
@@ -375,8 +389,7 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
         if plane is not None:  # a sliding panel: its plane within the footprint, nothing behind it
             both, neither = on & (np.abs((xyz - shift * u - plane[0]) @ plane[1]) < cfg.inlier_m), False
         # explained but cut off from the contact by surfaces along the motion: a drawer's back panel
-        pieces.append(ev.explained & ~ev.covered & on & ~core if whole_part and plane is None
-                      else np.zeros(len(xyz), bool))
+        pieces.append(ev.explained & on & ~core if whole_part and plane is None else np.zeros(len(xyz), bool))
         undecided.append(ev.near & (both | neither | pieces[-1]) & ~core)
     span = np.concatenate([s[c | x] for s, c, x in zip(along, cores, pieces)])
     lo, hi = np.quantile(span, [0.01, 0.99]) + np.array([-cfg.inlier_m, cfg.inlier_m])
