@@ -207,3 +207,28 @@ def test_a_drawer_is_segmented_without_the_carcass_it_slides_in(tmp_path):
                 ious.append(err["iou"])
                 point = np.asarray(res.observed.contact_after)
     assert min(ious) > 0.85 and np.mean(ious) > 0.9, ious
+
+
+def test_a_door_is_segmented_without_the_shelves_its_opening_reveals(tmp_path):
+    """Behind an opened door the cabinet's shelves come into view; turned back by the door's motion
+    some land within the loose tolerance of the closed door — but crosswise, so they stay static."""
+    from houseditto.assets.apartment import write_object_scene
+
+    with PyBulletWorld(load_scene(write_object_scene("base_cabinet", 0, tmp_path))) as world:
+        start = world.save_state()
+        for p, joint in enumerate(world.joints):
+            if joint.is_prismatic:
+                continue
+            world.restore_state(start)
+            probe = observe_object(world, joint.part_centre, part_front_normal(world, joint))
+            point, normal, direction = opening_grasps(probe, p, joint)[0]
+            before = observe_object(world, point, normal)
+            res = FloatingBallGripper(world).pull(point, normal, direction, 0.3)
+            after = observe_object(world, point, normal)
+            est = geometric_only(before.cloud.xyz, after.cloud.xyz, res.observed.contact_before,
+                                 res.observed.contact_after, eyes=(before.camera_eyes, after.camera_eyes))
+            truth = after.cloud.truth.part_index == p
+            err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
+                               joint.part_centre, before.cloud.truth.part_index == p, truth)
+            assert err["axis_deg"] < 0.5 and err["iou"] > 0.88, err
+            assert (est.mobile_after & ~truth).sum() < 0.1 * (est.mobile_after & truth).sum()

@@ -136,23 +136,31 @@ def test_cloud_changed_needs_enough_moved_points():
     assert cloud_changed(before, after, ExploreConfig())
 
 
-def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_do_not():
+def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_and_drawers_do_not():
     from houseditto.pipeline.explore import find_same_part
 
-    def door(z0, z1, seed):
+    def front(z0, z1, seed, joint="revolute"):
+        """A front's segment as the observations give it: the 1 cm voxel grid, centroids jittered by 1 mm."""
         rng = np.random.default_rng(seed)
-        pts = np.stack([np.zeros(4000), rng.uniform(0.0, 0.5, 4000), rng.uniform(z0, z1, 4000)], 1)
-        return DiscoveredPart(seed, "revolute", np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, (z0 + z1) / 2]),
+        y, z = np.meshgrid(np.arange(0.005, 0.5, 0.01), np.arange(z0 + 0.005, z1, 0.01))
+        pts = np.stack([np.zeros(y.size), y.ravel(), z.ravel()], 1) + rng.normal(0, 0.001, (y.size, 3))
+        axis = np.array([0.0, 0.0, 1.0]) if joint == "revolute" else np.array([1.0, 0.0, 0.0])
+        return DiscoveredPart(seed, joint, axis, np.array([0.0, 0.0, (z0 + z1) / 2]),
                               (0.0, 1.0), pts.astype(np.float32), pts.astype(np.float32), 1.0, "geometry")
 
     cfg = ExploreConfig()
-    low, high = door(0.0, 1.2, 0), door(1.0, 2.0, 1)  # one 2 m door, two crops sharing 0.2 m
+    low, high = front(0.0, 1.2, 0), front(1.0, 2.0, 1)  # one 2 m door, two crops sharing 0.2 m
     assert find_same_part(high, [low], cfg) == 0
-    lower, upper = door(0.0, 1.0, 2), door(1.01, 2.0, 3)  # two doors on one hinge line, 1 cm apart
+    lower, upper = front(0.0, 1.0, 2), front(1.01, 2.0, 3)  # two doors on one hinge line, 1 cm apart
     assert find_same_part(upper, [lower], cfg) is None
-    other_hinge = door(1.0, 2.0, 4)
+    other_hinge = front(1.0, 2.0, 4)
     other_hinge.pivot = np.array([0.0, 0.5, 1.5])  # the same surface band, but hinged on the other side
     assert find_same_part(other_hinge, [low], cfg) is None  # 20% overlap is not enough without the same joint
+    # stacked drawers (fronts 3 mm apart, each segment bleeding a row onto the other) stay two parts;
+    # the same drawer explored twice is one
+    drawer, above = front(0.0, 0.2, 5, "prismatic"), front(0.193, 0.4, 6, "prismatic")
+    assert find_same_part(above, [drawer], cfg) is None
+    assert find_same_part(front(0.0, 0.2, 7, "prismatic"), [above, drawer], cfg) == 1
 
 
 def test_spread_order_takes_every_cells_best_first():
