@@ -48,8 +48,6 @@ class ExploreConfig:
     skip_near_part_m: float = 0.04
     merge_overlap: float = 0.3
     merge_overlap_same_joint: float = 0.1
-    merge_near_m: float = 0.005
-    """Segment points this close count as overlapping (one surface seen twice on the 1 cm grid)."""
     refine_rounds: int = 3
     refine_pull_m: float = 0.2
     converge_deg: float = 1.0
@@ -353,13 +351,13 @@ def same_joint(a: DiscoveredPart, b: DiscoveredPart, angle_deg: float = 3.0, dis
 
 def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
     """Index of the found part that ``part`` is: its segment overlaps ``part``'s (points within
-    ``merge_near_m``) by ≥ ``merge_overlap``, or by ≥ ``merge_overlap_same_joint`` with the same
+    ``changed_m``) by ≥ ``merge_overlap``, or by ≥ ``merge_overlap_same_joint`` with the same
     revolute joint (a tall door seen in two crops); or None. (Stacked doors on one hinge line share
-    only their edge rows, ~2% of a segment; stacked drawers, all on parallel axes, share up to ~15% of
-    a front's: a prismatic part needs ``merge_overlap``.)"""
+    only their edge rows, ~2% of a segment; stacked drawers, all on parallel axes, share up to ~20%
+    of a front's: a prismatic part needs ``merge_overlap``.)"""
     best, best_overlap = None, 0.0
     for i, other in enumerate(parts):
-        overlap = float(near_segments(part.segment_xyz, [other], cfg.merge_near_m).mean())
+        overlap = float(near_segments(part.segment_xyz, [other], cfg.changed_m).mean())
         door = part.joint_type == REVOLUTE and same_joint(part, other)
         enough = cfg.merge_overlap_same_joint if door else cfg.merge_overlap
         if overlap >= enough and overlap > best_overlap:
