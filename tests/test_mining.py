@@ -69,4 +69,6 @@ def test_mined_tries_join_the_training_blocks(mined):
         idx, lab = load_mined([out], seed)
         assert len(idx) == 12
         assert np.array_equal(joined.scenes[k]["labels"][idx], lab)
-        assert set(plain.scenes[k]["tried"]) | set(idx) == set(joined.scenes[k]["tried"])
+        assert set(np.flatnonzero(plain.scenes[k]["labels"] >= 0)) | set(idx) == \
+            set(np.flatnonzero(joined.scenes[k]["labels"] >= 0))
+        assert np.array_equal(plain.scenes[k]["centres"], joined.scenes[k]["centres"])

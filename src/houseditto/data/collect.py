@@ -36,10 +36,14 @@ def collect_one(root: str, seed: int, cfg: CollectConfig) -> SceneOutcome:
         summary = write_shard(root_p, seed, result)
         return SceneOutcome(seed, True, f"{summary['positives']} positives, {summary['samples']} samples")
     except Exception as exc:
-        atomic_write_json(root_p / "failures" / f"{shard_stem(seed)}.json",
-                          {"seed": seed, "error": f"{exc.__class__.__name__}: {exc}",
-                           "traceback": traceback.format_exc()})
-        return SceneOutcome(seed, False, f"{exc.__class__.__name__}: {exc}")
+        return record_failure(root_p, seed, exc)
+
+
+def record_failure(root: Path, seed: int, exc: Exception) -> SceneOutcome:
+    """Write why scene ``seed`` failed to ``root/failures/`` (called inside the ``except``)."""
+    atomic_write_json(root / "failures" / f"{shard_stem(seed)}.json",
+                      {"seed": seed, "error": f"{exc.__class__.__name__}: {exc}", "traceback": traceback.format_exc()})
+    return SceneOutcome(seed, False, f"{exc.__class__.__name__}: {exc}")
 
 
 def code_version() -> str:

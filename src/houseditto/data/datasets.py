@@ -67,7 +67,9 @@ class AffordanceBlocks:
     the floor) and rgb in [0, 1]; ``labels`` (n,) int64 — 1 moved, 0 did not, −1 never tried (ignored
     by the loss), 2 never tried but known not to move (label ``tried-static``). All points the robot
     tried in the block are kept. ``mined``: folders of hard examples (:mod:`houseditto.data.mining`)
-    whose pull outcomes join a scene's tried points (a point tried both ways keeps the mined outcome).
+    whose pull outcomes join a scene's tried points (a point tried both ways keeps the mined outcome);
+    blocks stay centred on the random tries, so that walls and floors keep their share of blocks
+    (centred on the hotspots too, the blocks crowd onto furniture and the walls' negatives fade).
     """
 
     def __init__(self, roots, n_points: int = 4096, block_m: float = 1.5, blocks_per_scene: int = 16,
@@ -89,7 +91,7 @@ class AffordanceBlocks:
                 mined_index, mined_label = load_mined(mined, s)
                 labels[mined_index] = mined_label
                 self.scenes.append({"xyz": z["aff_xyz"], "rgb": z["aff_rgb"], "labels": labels,
-                                    "tried": np.flatnonzero(labels >= 0), "part": z["aff_part_index"]})
+                                    "centres": z["aff_try_index"], "part": z["aff_part_index"]})
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
@@ -102,7 +104,7 @@ class AffordanceBlocks:
 
         rng = np.random.default_rng([self.seed, self.epoch, i])
         sc = self.scenes[i // self.per_scene]
-        centre = sc["xyz"][sc["tried"][rng.integers(len(sc["tried"]))]]
+        centre = sc["xyz"][sc["centres"][rng.integers(len(sc["centres"]))]]
         inside = np.flatnonzero(np.all(np.abs(sc["xyz"][:, :2] - centre[:2]) <= self.block_m / 2, axis=1))
         labels_all = self._labels(sc)
         tried_inside = inside[sc["labels"][inside] >= 0]  # the robot's own tries are always kept

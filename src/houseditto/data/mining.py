@@ -20,13 +20,12 @@ Layout::
 from __future__ import annotations
 
 import json
-import traceback
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from houseditto.data.collect import SceneOutcome, run_scenes
+from houseditto.data.collect import SceneOutcome, record_failure, run_scenes
 from houseditto.data.storage import done_seeds, load_shard, read_manifest, shard_stem
 from houseditto.errors import HousedittoError, InputFileError
 from houseditto.io_utils import atomic_save_npz, atomic_write_json
@@ -110,10 +109,7 @@ def mine_one(root: str, seed: int, cfg: MineConfig) -> SceneOutcome:
                           {"seed": seed, "hotspots": len(arrays["try_label"]), "positives": positives})
         return SceneOutcome(seed, True, f"{positives} of {len(arrays['try_label'])} hotspots moved a part")
     except Exception as exc:
-        atomic_write_json(root_p / "failures" / f"{stem}.json",
-                          {"seed": seed, "error": f"{exc.__class__.__name__}: {exc}",
-                           "traceback": traceback.format_exc()})
-        return SceneOutcome(seed, False, f"{exc.__class__.__name__}: {exc}")
+        return record_failure(root_p, seed, exc)
 
 
 def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers: int = 2,
