@@ -9,7 +9,7 @@ import pytest
 
 from houseditto.data.mining import MineConfig, load_mined, mine
 from houseditto.data.storage import load_shard
-from houseditto.errors import HousedittoError
+from houseditto.errors import HousedittoError, InputFileError
 from houseditto.pipeline.hotspots import NMSConfig
 from houseditto.train.checkpoint import WEIGHTS_DIR
 
@@ -58,6 +58,8 @@ def test_mining_resumes_and_refuses_another_config(mined):
     with pytest.raises(HousedittoError, match="another dataset, model or NMS"):
         mine(out, MineConfig(str(root), WEIGHTS, NMSConfig(max_hotspots=5)), workers=1, progress=False)
     assert json.loads((out / "config.json").read_text())["nms"]["max_hotspots"] == 12
+    with pytest.raises(InputFileError, match="no such checkpoint"):
+        mine(out.parent / "other", MineConfig(str(root), str(out / "missing.pt")), workers=1, progress=False)
 
 
 def test_mined_tries_join_the_training_blocks(mined):

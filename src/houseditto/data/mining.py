@@ -117,8 +117,10 @@ def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers:
     """Mine the dataset's scenes (``scenes``: positions in its shard list; default all) into ``out``,
     resumably; returns the totals ``{"scenes", "hotspots", "positives", "failed"}``."""
     from houseditto.data.datasets import dataset_seeds
+    from houseditto.train.affordance import load_affordance_model
     from houseditto.train.checkpoint import sha256_of
 
+    load_affordance_model(cfg.weights)  # a missing, corrupt or mismatched file fails here, once
     root = Path(out)
     seeds = dataset_seeds(cfg.data)
     seeds = seeds if scenes is None else seeds[scenes.start:scenes.stop]
