@@ -39,7 +39,8 @@ class GeometryConfig:
     :func:`sliding_extension`); the candidates' tie (``score_tie``, :func:`fit_moving_part`); the
     floor band (``floor_m`` above the cloud's lowest percentile, when it holds ``floor_min_fraction``
     of the points); free-space z-buffers (``seen_bin_rad``, ``seen_tol_m``:
-    :class:`~houseditto.pipeline.visibility.SeenSpace`). Metres, degrees, radians."""
+    :class:`~houseditto.pipeline.visibility.SeenSpace`); the facing test of a rotation's loose matches
+    (``facing_deg``, :func:`motion_segmentation`). Metres, degrees, radians."""
 
     min_inliers: float = 0.7
     max_rmse_m: float = 0.008
@@ -241,7 +242,13 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
     cloud's cameras saw empty has left it (*gone*), and one whose moved place they saw empty did not
     go there (*lost*): a gone point the motion does not lose is mobile even without a counterpart — a
     drawer's tray pulled out past the carcass, seen where the closed front was — when it touches
-    (within ``link_m``) the part found so far."""
+    (within ``link_m``) the part found so far; and an explained point whose place they did not see
+    empty, carried onto a point that stayed put (within ``inlier_m``), is merely *covered*: a fixed
+    panel the sliding one moved in front of lands on itself when slid along itself.
+
+    In the reported segmentation a rotation's loose matches (carried farther than ``inlier_m``) count
+    only where the two surfaces face the same way (normals within ``facing_deg``): a shelf revealed
+    behind a door, turned back, lands near the closed door — crosswise."""
     from houseditto.geometry import rotation_angle
 
     (tree_a, tree_b), (still_b, still_a) = cache if cache is not None else segmentation_cache(b, a, cfg)
@@ -357,10 +364,8 @@ def sliding_extension(clouds, sides, t: np.ndarray, cfg: GeometryConfig, whole_p
     at its two ends, and it may reach past the view. Its mask grows over every point of that plane
     within the footprint, however far along ``u``, and over nothing behind it.
 
-    ``sides``: per cloud (core mask connected to the contact, distance if moved, distance if still,
-    mask of the points near the contact, core less its *covered* points — explained only because a
-    surface sliding along itself lands on itself where its own place is hidden, not seen empty:
-    :func:`motion_segmentation`); ``gone``: per cloud, points seen to have left their
+    ``sides``: per cloud, the :class:`MotionEvidence` of the motion; ``gone``: per cloud, points seen
+    to have left their
     place (:func:`motion_segmentation`), which widen the footprint — a front pulled out of the after
     view is explained only where it is still seen. ``whole_part=False`` (the points to fit) grows only
     over surfaces along the motion within the span of the explained points: a revealed tray has no
