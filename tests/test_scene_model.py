@@ -161,6 +161,11 @@ def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_and_drawers_do_not
     drawer, above = front(0.0, 0.2, 5, "prismatic"), front(0.193, 0.4, 6, "prismatic")
     assert find_same_part(above, [drawer], cfg) is None
     assert find_same_part(front(0.0, 0.2, 7, "prismatic"), [above, drawer], cfg) == 1
+    # the same ~15% overlap merges when one joint never passed a fit (a poor first look at a part)
+    fitted = front(0.39, 0.59, 8, "prismatic")
+    assert find_same_part(fitted, [above], cfg) is None
+    fitted.source, fitted.axis = "network", np.array([0.7, 0.7, 0.0]) / np.sqrt(0.98)
+    assert find_same_part(fitted, [above], cfg) == 0
 
 
 def test_spread_order_takes_every_cells_best_first():

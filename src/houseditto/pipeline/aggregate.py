@@ -12,8 +12,9 @@ counterpart within ``change_m``). The better fit (explained fraction, near-ties 
 replaces the network's joint when it is good — inlier ratio ≥ ``min_inliers`` and residual ≤
 ``max_rmse_m`` — its motion re-segments both clouds (a point is mobile when the motion explains it
 better than staying put; with the cameras known, also where they saw its place empty), and the
-result records which stage won. A fit that fails acceptance still replaces the network's joint when
-it explains more of the scene than the network's motion does (by > ``score_tie``; source
+result records which stage won. A fit that fails acceptance, but not by much (inlier ratio at
+least half ``min_inliers``), still replaces the network's joint when it explains more of the scene
+than the network's motion does (by > ``score_tie``; source
 :data:`UNACCEPTED_FIT`, which refinement and merging do not count as accepted).
 :func:`geometric_only` is the change-detection fit alone: the classical baseline.
 """
@@ -524,7 +525,8 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
     source = "geometry"
     if not _good(fit, cfg):
         score = explained_fraction(b, a, c0, cfg)
-        if score(fit.rotation, fit.translation) <= score(*motion_of(est)) + cfg.score_tie:
+        if fit.inlier_ratio < cfg.min_inliers / 2 or \
+                score(fit.rotation, fit.translation) <= score(*motion_of(est)) + cfg.score_tie:
             return replace(est, fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
         source = UNACCEPTED_FIT  # a poor fit that still explains the scene better than the network's motion
     centre = b[mob_b].mean(axis=0) if mob_b.any() else c0

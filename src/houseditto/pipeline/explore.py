@@ -352,14 +352,16 @@ def same_joint(a: DiscoveredPart, b: DiscoveredPart, angle_deg: float = 3.0, dis
 def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
     """Index of the found part that ``part`` is: its segment overlaps ``part``'s (points within
     ``changed_m``) by ≥ ``merge_overlap``, or by ≥ ``merge_overlap_same_joint`` with the same
-    revolute joint (a tall door seen in two crops); or None. (Stacked doors on one hinge line share
-    only their edge rows, ~2% of a segment; stacked drawers, all on parallel axes, share up to ~20%
-    of a front's: a prismatic part needs ``merge_overlap``.)"""
+    revolute joint (a tall door seen in two crops), or when either joint never passed a geometric
+    fit (a poor first look at a part explored well later); or None. (Stacked doors on one hinge line
+    share only their edge rows, ~2% of a segment; stacked drawers, all on parallel axes, share up to
+    ~20% of a front's: two fitted prismatic parts need ``merge_overlap``.)"""
     best, best_overlap = None, 0.0
     for i, other in enumerate(parts):
         overlap = float(near_segments(part.segment_xyz, [other], cfg.changed_m).mean())
         door = part.joint_type == REVOLUTE and same_joint(part, other)
-        enough = cfg.merge_overlap_same_joint if door else cfg.merge_overlap
+        unfitted = part.source != "geometry" or other.source != "geometry"  # its joint never passed a fit
+        enough = cfg.merge_overlap_same_joint if door or unfitted else cfg.merge_overlap
         if overlap >= enough and overlap > best_overlap:
             best, best_overlap = i, overlap
     return best
