@@ -273,8 +273,11 @@ def tables(results: list[dict]) -> dict:
 
 TARGETS = [  # (label, table, method, key, target, higher is better, why a miss happens)
     ("hotspot precision", "table1", "ours", "precision", 0.80, True,
-     "look-alike static surfaces score as high as fronts: the fixed panel of a sliding wardrobe (5 mm "
-     "behind the sliding one, below the 2.5 cm scan voxel) and open shelves take most failed tries"),
+     "look-alike static surfaces score as high as fronts — a sliding wardrobe's fixed panel (its face "
+     "2.5 cm behind the sliding one's: one scan voxel), a fridge's body, a counter's front: two thirds of "
+     "the failed hotspots on val apartments — and the rest lie on parts where a pull cannot open them "
+     "(near a hinge); fine-tuning on the robot's own failed hotspots (`houseditto mine`) moved the "
+     "hotspots onto walls instead (weights/README.md)"),
     ("coverage prismatic", "table1", "ours", "prismatic", 0.90, True,
      "drawers whose hotspots lie on a neighbouring found part are skipped; sliding panels pulled "
      "backward do not move"),
@@ -282,9 +285,8 @@ TARGETS = [  # (label, table, method, key, target, higher is better, why a miss 
      "doors blocked by a neighbour or pulled close to the hinge open less than 30°"),
     ("mobile IoU", "table2", "ours", "iou", 0.90, True,
      "points of the part that only one cloud shows and whose place the other cloud's cameras could not "
-     "see — a door's far edge swinging out of view, a drawer's tray behind its front — stay unexplained, "
-     "and static surfaces along a drawer's motion (the carcass walls it slid between, revealed by the "
-     "opening) fit the motion as well as the drawer does"),
+     "see — a door's far edge swinging out of view, its hinge-side strip that barely moves — stay "
+     "unexplained"),
     ("prismatic axis (°)", "table2", "ours", "prismatic_axis_deg_mean", 2.0, False,
      "a drawer pulled at a slant fits a slanted translation"),
     ("revolute axis (°)", "table2", "ours", "revolute_axis_deg_mean", 2.0, False,
