@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field, replace
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,14 @@ def collect_config_of(data_root: str | Path):
                    scan=config_from_dict(ScanConfig, c["scan"]))
 
 
+@cache
+def _model(path: str):
+    """The affordance model at ``path``, loaded (and checksummed) once per worker process."""
+    from houseditto.train.affordance import load_affordance_model
+
+    return load_affordance_model(path)
+
+
 def mine_scene(seed: int, cfg: MineConfig) -> dict:
     """Hotspots of ``cfg.weights`` on the stored scan of scene ``seed`` and the outcome of pulling each."""
     import tempfile
@@ -72,14 +81,13 @@ def mine_scene(seed: int, cfg: MineConfig) -> dict:
     from houseditto.sim.gripper import FloatingBallGripper, PullConfig
     from houseditto.sim.sensing import scan_viewpoints
     from houseditto.sim.world import PyBulletWorld
-    from houseditto.train.affordance import load_affordance_model
     from houseditto.types import PointCloud
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     collect_cfg = collect_config_of(cfg.data)
     z = load_shard(Path(cfg.data), seed)
-    scores = predict_affordance(load_affordance_model(cfg.weights), PointCloud(z["aff_xyz"], z["aff_rgb"]))
+    scores = predict_affordance(_model(cfg.weights), PointCloud(z["aff_xyz"], z["aff_rgb"]))
     with tempfile.TemporaryDirectory(prefix=f"hd_mine_{seed}_") as tmp:
         world = PyBulletWorld(load_scene(write_apartment(seed, tmp)))
         try:

@@ -281,8 +281,9 @@ def motion_segmentation(b: np.ndarray, a: np.ndarray, r: np.ndarray, t: np.ndarr
             # explained, but its place is hidden rather than seen empty, and it lands where the other
             # cloud did not change: a fixed panel the sliding one moved in front of, "carried" along
             # itself onto itself
-            covered = explained & (d_still >= cfg.change_m) & ~gone
-            covered &= np.append(other_still, bound)[landing] < cfg.inlier_m
+            if translation:  # only a translation's extension asks for it
+                covered = explained & (d_still >= cfg.change_m) & ~gone
+                covered &= np.append(other_still, bound)[landing] < cfg.inlier_m
         core = contact_component(src, explained, contact, cfg.link_m)
         uncovered = contact_component(src, explained & ~covered, contact, cfg.link_m) if covered.any() else core
         return MotionEvidence(core, explained, uncovered, d_moved, d_still, near), left
