@@ -52,12 +52,21 @@ def mesh_scene() -> Path:
     return FIXTURES / "mesh_cabinet" / "scene.json"
 
 
+def one_room_seeds(n: int) -> list[int]:
+    """The first ``n`` training scene seeds whose apartment has one room (small, fast scenes)."""
+    from itertools import islice
+
+    from houseditto.assets.apartment import generate_apartment, split_seed
+
+    seeds = (split_seed("train", i) for i in range(200))
+    return list(islice((s for s in seeds if len(generate_apartment(s)[0]) == 1), n))
+
+
 @pytest.fixture(scope="session")
 def dataset(tmp_path_factory):
     """A real two-scene training set (one-room apartments): (root, seeds, manifest)."""
-    from houseditto.assets.apartment import generate_apartment, split_seed
     from houseditto.data.collect import collect
 
-    seeds = [s for s in (split_seed("train", i) for i in range(200)) if len(generate_apartment(s)[0]) == 1][:2]
+    seeds = one_room_seeds(2)
     root = tmp_path_factory.mktemp("train")
     return root, seeds, collect(root, "train", seeds, TINY, workers=1, progress=False)

@@ -108,10 +108,17 @@ def test_hotspots_verb_on_a_real_scan(tmp_path, object_scene_factory):
     write_sha256sums(tmp_path / "w")
     out = tmp_path / "hotspots.json"
     weights = str(tmp_path / "w" / "affordance.pt")
-    assert main(["--quiet", "hotspots", str(scan), "--out", str(out), "--weights", weights,
+    assert main(["--quiet", "hotspots", str(scan), "--out", str(out), "--weights", weights, "--verifier", "",
                  "--min-score", "0.0", "--radius", "0.3"]) == 0
     doc = json.loads(out.read_text())
-    assert doc["format_version"] == 1 and len(doc["hotspots"]) > 3
+    assert doc["format_version"] == 1 and len(doc["hotspots"]) > 3 and doc["score"] == "affordance"
     pts = np.array([h["point"] for h in doc["hotspots"]])
     assert np.all(np.linalg.norm(pts[:, None] - pts[None], axis=-1)[np.triu_indices(len(pts), 1)] > 0.3)
     assert (tmp_path / "hotspots.html").exists()
+    # with the shipped verifier's second look: a subset of the same candidates, by the verifier's score
+    assert main(["--quiet", "hotspots", str(scan), "--out", str(tmp_path / "v.json"), "--weights", weights,
+                 "--min-score", "0.0", "--radius", "0.3"]) == 0
+    verified = json.loads((tmp_path / "v.json").read_text())
+    assert verified["score"] == "verifier" and verified["verifier"] == "verifier.pt"
+    assert {h["index"] for h in verified["hotspots"]} <= {h["index"] for h in doc["hotspots"]}
+    assert all(h["score"] >= 0.5 for h in verified["hotspots"])

@@ -92,6 +92,22 @@ def test_eval_runs_scenes_in_two_workers_and_resumes(object_scene_factory, tmp_p
     assert time.perf_counter() - start < 10 and again["table1"] == t1
 
 
+def test_resume_key_changes_with_settings_and_weight_contents(tmp_path):
+    """A stored scene result is reused only for the same config and the same weight files' bytes."""
+    from dataclasses import replace
+
+    from houseditto.eval.benchmark import BenchmarkConfig, config_digest
+
+    w = tmp_path / "annotation.pt"
+    w.write_bytes(b"one")
+    cfg = BenchmarkConfig(annotation_weights=str(w))
+    d = config_digest(cfg)
+    assert config_digest(BenchmarkConfig(annotation_weights=str(w))) == d
+    assert config_digest(replace(cfg, system=replace(cfg.system, seed=1))) != d
+    w.write_bytes(b"two")  # same path, new weights
+    assert config_digest(cfg) != d
+
+
 def test_target_lines_say_met_or_by_how_much():
     from houseditto.eval.benchmark import target_lines
 

@@ -11,7 +11,7 @@ import pytest
 from houseditto.assets.scene_spec import load_scene
 from houseditto.eval.hotspot_precision import judge_hotspots, precision
 from houseditto.pipeline.affordance_map import predict_affordance
-from houseditto.pipeline.hotspots import find_hotspots
+from houseditto.pipeline.hotspots import NMSConfig, find_hotspots
 from houseditto.sim.sensing import ScanConfig, scan_scene
 from houseditto.sim.world import PyBulletWorld
 from houseditto.train.affordance import load_affordance_model
@@ -45,3 +45,21 @@ def test_self_supervised_hotspots_open_parts_of_a_room(one_room_apartment):
         assert len(hotspots) >= 5
         assert precision(outcomes) >= 0.55  # measured 0.64 (val apartments: 0.65)
         assert len({o.moved_part for o in outcomes if o.success}) >= 0.6 * len(world.joints)  # measured 15/19
+
+
+def test_shipped_verifier_keeps_the_hotspots_that_open_parts(one_room_apartment):
+    """The second look on a room never seen in training: higher precision than the map alone, most parts kept."""
+    from houseditto.pipeline.verifier import find_verified_hotspots
+    from houseditto.train.verifier import load_verifier_model
+
+    affordance = load_affordance_model(WEIGHTS / "affordance.pt")
+    verifier = load_verifier_model(WEIGHTS / "verifier.pt")
+    with PyBulletWorld(load_scene(one_room_apartment)) as world:
+        scan = scan_scene(world, ScanConfig(width=320, height=240, voxel_m=0.025))
+        eyes = np.asarray(scan.meta["viewpoints"])
+        scores = predict_affordance(affordance, scan)
+        plain = find_hotspots(scan.xyz, scores, eyes)
+        kept = find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, NMSConfig())
+        p_plain, o_kept = precision(judge_hotspots(world, plain)), judge_hotspots(world, kept)
+        assert len(kept) >= 5 and precision(o_kept) >= p_plain + 0.05  # measured: MEASURED
+        assert len({o.moved_part for o in o_kept if o.success}) >= 0.6 * len(world.joints)

@@ -94,6 +94,19 @@ def _cmd_mine(args) -> int:
     return 0
 
 
+def _cmd_collect_verifier(args) -> int:
+    from houseditto.assets.apartment import split_seed
+    from houseditto.data.verifier_data import VerifierDataConfig, collect_verifier_data
+
+    weights = args.weights or str(_default_weights("affordance.pt"))
+    seeds = [split_seed(args.split, i) for i in args.scenes]
+    t = collect_verifier_data(args.out, args.split, seeds, VerifierDataConfig(weights, candidates=args.candidates),
+                              args.workers, progress=not args.quiet)
+    _say(args, f"{args.out}: {t['scenes']} scenes, {t['hotspots']} hotspots tried ({t['positives']} moved a part), "
+               f"{t['failed']} failed")
+    return 0
+
+
 def _cmd_data_stats(args) -> int:
     from houseditto.data.stats import dataset_stats, format_stats
 
@@ -136,6 +149,23 @@ def _cmd_train_articulation(args) -> int:
     return 0
 
 
+def _cmd_train_verifier(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.train.verifier import VerifierTrainConfig, train_verifier
+
+    cfg = replace(VerifierTrainConfig(), data=tuple(args.data), val=tuple(args.val), out=args.out, epochs=args.epochs,
+                  batch_size=args.batch_size, lr=args.lr, n_points=args.points, seed=args.seed, threads=args.threads,
+                  max_minutes=args.max_minutes)
+    history = train_verifier(cfg, progress=not args.quiet)
+    if history:
+        last = history[-1]
+        _say(args, f"{args.out}: epoch {last['epoch']}, val AP {last['val_ap']:.3f}, kept hotspots' precision "
+                   f"{last['verified_precision']:.3f} ({last['verified_hotspots']}) vs affordance alone "
+                   f"{last['affordance_precision']:.3f} ({last['affordance_hotspots']})")
+    return 0
+
+
 def _cmd_hotspots(args) -> int:
     import numpy as np
 
@@ -150,8 +180,14 @@ def _cmd_hotspots(args) -> int:
     scores = predict_affordance(model, scan, progress=not args.quiet)
     eyes = np.asarray(scan.meta.get("viewpoints") or [[*scan.xyz[:, :2].mean(axis=0), 1.2]])
     cfg = NMSConfig(min_score=args.min_score, radius_m=args.radius)
-    hotspots = find_hotspots(scan.xyz, scores, eyes, cfg)
-    save_hotspots(args.out, hotspots, str(args.scan), cfg)
+    if args.verifier:
+        from houseditto.pipeline.verifier import find_verified_hotspots
+        from houseditto.train.verifier import load_verifier_model
+
+        hotspots = find_verified_hotspots(load_verifier_model(args.verifier), scan.xyz, scan.rgb, scores, eyes, cfg)
+    else:
+        hotspots = find_hotspots(scan.xyz, scores, eyes, cfg)
+    save_hotspots(args.out, hotspots, str(args.scan), cfg, verifier=args.verifier or None)
     html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
     write_affordance_viewer(scan, scores, hotspots, html, f"hotspots: {Path(args.scan).name}")
     _say(args, f"wrote {args.out} ({len(hotspots)} hotspots, score ≥ {args.min_score}) and {html}")
@@ -169,6 +205,8 @@ def _cmd_run(args) -> int:
         cfg = replace(cfg, affordance_weights=args.affordance_weights)
     if args.articulation_weights:
         cfg = replace(cfg, articulation_weights=args.articulation_weights)
+    if args.verifier_weights is not None:
+        cfg = replace(cfg, verifier_weights=args.verifier_weights)
     if args.max_hotspots is not None:
         cfg = replace(cfg, explore=replace(cfg.explore, max_hotspots_tried=args.max_hotspots))
     if args.refine_rounds is not None:
@@ -284,6 +322,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
     s.set_defaults(func=_cmd_mine)
 
+    s = sub.add_parser("collect-verifier", help="the verifier's data: pull the affordance net's hotspots on fresh "
+                                               "scenes, keep the scan around each (resumable)")
+    s.add_argument("--split", choices=["train", "val", "test"], required=True)
+    s.add_argument("--scenes", type=_parse_range, required=True, help="scene indices START:END within the split")
+    s.add_argument("--out", required=True, help="verifier data folder (rerun to resume)")
+    s.add_argument("--weights", default=None, help="affordance weights whose hotspots are tried (default: shipped)")
+    s.add_argument("--candidates", type=int, default=300, help="NMS hotspots tried per scene (300)")
+    s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    s.set_defaults(func=_cmd_collect_verifier)
+
     s = sub.add_parser("train", help="train a network (CPU; rerun with the same --out to resume)")
     train_sub = s.add_subparsers(dest="model", required=True, metavar="MODEL")
     t = train_sub.add_parser("affordance", help="the affordance network (self-supervised or annotation labels)")
@@ -319,11 +367,26 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--max-minutes", type=float, default=0.0)
     t.set_defaults(func=_cmd_train_articulation)
 
+    t = train_sub.add_parser("verifier", help="the hotspot verifier (a second look at each hotspot)")
+    t.add_argument("--data", nargs="+", default=["data/train_verifier"], help="`houseditto collect-verifier` folder(s)")
+    t.add_argument("--val", nargs="+", default=["data/val_verifier"])
+    t.add_argument("--out", default="runs/verifier", help="run folder: last.pt, best.pt, history.json")
+    t.add_argument("--epochs", type=int, default=5)
+    t.add_argument("--batch-size", type=int, default=16)
+    t.add_argument("--lr", type=float, default=1e-3)
+    t.add_argument("--points", type=int, default=1024, help="points per hotspot window")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--threads", type=int, default=0)
+    t.add_argument("--max-minutes", type=float, default=0.0)
+    t.set_defaults(func=_cmd_train_verifier)
+
     s = sub.add_parser("hotspots", help="affordance map + point NMS: where to poke a scan")
     s.add_argument("scan", help="a scene scan: .npz from `houseditto scan`, or a .ply (metres)")
     s.add_argument("--out", required=True, help="hotspots.json (world frame, metres)")
     s.add_argument("--weights", default=str(_default_weights("affordance.pt")), help="affordance weights")
     s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis")
+    s.add_argument("--verifier", default=str(_default_weights("verifier.pt")),
+                   help="hotspot verifier weights ('' for the affordance map alone)")
     s.add_argument("--min-score", type=float, default=0.5)
     s.add_argument("--radius", type=float, default=0.15, help="NMS suppression radius in metres")
     s.add_argument("--html", default=None, help="viewer page (default: beside --out)")
@@ -342,6 +405,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--affordance-weights", default=None)
     s.add_argument("--articulation-weights", default=None)
+    s.add_argument("--verifier-weights", default=None, help="hotspot verifier weights ('' : none, pull where the "
+                                                           "affordance map says)")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("eval", help="benchmark: the paper's Tables I and II on held-out scenes (resumable)")

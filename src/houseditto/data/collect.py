@@ -46,6 +46,19 @@ def record_failure(root: Path, seed: int, exc: Exception) -> SceneOutcome:
     return SceneOutcome(seed, False, f"{exc.__class__.__name__}: {exc}")
 
 
+def ensure_config(root: Path, config: dict, mismatch: str) -> None:
+    """Write ``root/config.json`` for a new folder; for an existing one (a resume) it must equal
+    ``config``, else :class:`HousedittoError` (``mismatch`` says what differs)."""
+    config = json.loads(json.dumps(config))
+    cfg_path = root / "config.json"
+    if cfg_path.exists():
+        if json.loads(cfg_path.read_text()) != config:
+            raise HousedittoError(f"{cfg_path}: {mismatch}; use a new --out folder")
+    else:
+        root.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(cfg_path, config)
+
+
 def code_version() -> str:
     from houseditto import __version__
 
@@ -124,16 +137,8 @@ def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig | 
     """Collect ``seeds`` (already split-offset scene seeds) into ``out``; returns the manifest."""
     cfg = CollectConfig() if cfg is None else cfg
     root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
-    config = {"split": split, "collect": cfg.to_dict()}
-    cfg_path = root / "config.json"
-    if cfg_path.exists():
-        previous = json.loads(cfg_path.read_text())
-        if previous != json.loads(json.dumps(config)):
-            raise HousedittoError(f"{cfg_path}: this dataset was collected with another split or config; "
-                                  "use a new --out folder")
-    else:
-        atomic_write_json(cfg_path, config)
+    ensure_config(root, {"split": split, "collect": cfg.to_dict()},
+                  "this dataset was collected with another split or config")
     run_scenes(collect_one, root, seeds, cfg, workers, f"collect {split}", progress, executor)
     manifest = build_manifest(root, cfg.to_dict(), split, seeds, code_version())
     write_manifest(root, manifest)

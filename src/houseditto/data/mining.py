@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.data.collect import SceneOutcome, record_failure, run_scenes
+from houseditto.data.collect import SceneOutcome, ensure_config, record_failure, run_scenes
 from houseditto.data.storage import done_seeds, load_shard, read_manifest, shard_stem
-from houseditto.errors import HousedittoError, InputFileError
+from houseditto.errors import InputFileError
 from houseditto.io_utils import atomic_save_npz, atomic_write_json
 from houseditto.pipeline.hotspots import NMSConfig
 
@@ -60,7 +60,7 @@ def collect_config_of(data_root: str | Path):
 
 
 @cache
-def _model(path: str):
+def cached_affordance_model(path: str):
     """The affordance model at ``path``, loaded (and checksummed) once per worker process."""
     from houseditto.train.affordance import load_affordance_model
 
@@ -87,7 +87,7 @@ def mine_scene(seed: int, cfg: MineConfig) -> dict:
         torch.set_num_threads(cfg.threads)
     collect_cfg = collect_config_of(cfg.data)
     z = load_shard(Path(cfg.data), seed)
-    scores = predict_affordance(_model(cfg.weights), PointCloud(z["aff_xyz"], z["aff_rgb"]))
+    scores = predict_affordance(cached_affordance_model(cfg.weights), PointCloud(z["aff_xyz"], z["aff_rgb"]))
     with tempfile.TemporaryDirectory(prefix=f"hd_mine_{seed}_") as tmp:
         world = PyBulletWorld(load_scene(write_apartment(seed, tmp)))
         try:
@@ -105,19 +105,35 @@ def mine_scene(seed: int, cfg: MineConfig) -> dict:
             "try_score": np.array([h.score for h in hotspots], np.float32), "try_label": labels.astype(np.int8)}
 
 
-def mine_one(root: str, seed: int, cfg: MineConfig) -> SceneOutcome:
-    """Worker entry point: mine one scene and write its shard, or record why it failed."""
+def hotspot_shard_job(root: str, seed: int, compute, label_key: str) -> SceneOutcome:
+    """Worker body shared by the hotspot collectors: ``compute()`` → arrays, written as the scene's
+    shard (``.npz``, then the ``.json`` summary that marks it done), or why it failed."""
     root_p = Path(root)
     stem = shard_stem(seed)
     try:
-        arrays = mine_scene(seed, cfg)
+        arrays = compute()
         atomic_save_npz(root_p / "shards" / f"{stem}.npz", **arrays)
-        positives = int(arrays["try_label"].sum())
-        atomic_write_json(root_p / "shards" / f"{stem}.json",
-                          {"seed": seed, "hotspots": len(arrays["try_label"]), "positives": positives})
-        return SceneOutcome(seed, True, f"{positives} of {len(arrays['try_label'])} hotspots moved a part")
+        n, positives = len(arrays[label_key]), int(arrays[label_key].sum())
+        atomic_write_json(root_p / "shards" / f"{stem}.json", {"seed": seed, "hotspots": n, "positives": positives})
+        return SceneOutcome(seed, True, f"{positives} of {n} hotspots moved a part")
     except Exception as exc:
         return record_failure(root_p, seed, exc)
+
+
+def hotspot_totals(root: Path, seeds: list[int]) -> dict:
+    """``{"scenes", "hotspots", "positives", "failed"}`` over the finished shards of ``seeds``."""
+    done = sorted(done_seeds(root) & set(seeds))
+    totals = {"scenes": len(done), "hotspots": 0, "positives": 0, "failed": len(seeds) - len(done)}
+    for s in done:
+        summary = json.loads((root / "shards" / f"{shard_stem(s)}.json").read_text())
+        totals["hotspots"] += summary["hotspots"]
+        totals["positives"] += summary["positives"]
+    return totals
+
+
+def mine_one(root: str, seed: int, cfg: MineConfig) -> SceneOutcome:
+    """Worker entry point: mine one scene and write its shard, or record why it failed."""
+    return hotspot_shard_job(root, seed, lambda: mine_scene(seed, cfg), "try_label")
 
 
 def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers: int = 2,
@@ -135,22 +151,9 @@ def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers:
     config = {"data": str(Path(cfg.data).resolve()), "weights": Path(cfg.weights).name,
               "weights_sha256": sha256_of(cfg.weights), "nms": asdict(cfg.nms),
               "thresholds": read_manifest(cfg.data)["thresholds"]}
-    cfg_path = root / "config.json"
-    if cfg_path.exists():
-        if json.loads(cfg_path.read_text()) != json.loads(json.dumps(config)):
-            raise HousedittoError(f"{cfg_path}: these hard examples were mined from another dataset, model or NMS; "
-                                  "use a new --out folder")
-    else:
-        root.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(cfg_path, config)
+    ensure_config(root, config, "these hard examples were mined from another dataset, model or NMS")
     run_scenes(mine_one, root, seeds, cfg, workers, "mine", progress)
-    done = sorted(done_seeds(root) & set(seeds))
-    totals = {"scenes": len(done), "hotspots": 0, "positives": 0, "failed": len(seeds) - len(done)}
-    for s in done:
-        summary = json.loads((root / "shards" / f"{shard_stem(s)}.json").read_text())
-        totals["hotspots"] += summary["hotspots"]
-        totals["positives"] += summary["positives"]
-    return totals
+    return hotspot_totals(root, seeds)
 
 
 def load_mined(roots, seed: int) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,8 @@ Per scene (resumable: one JSON per scene under ``OUT/scenes/``):
 * **Ours** — the full system (:func:`houseditto.pipeline.explore.explore_hotspots`) on the scan, the
   robot and the estimator wrapped so that every pull's simulator truth and every estimate's inputs
   are recorded (the system itself never sees truth).
-* **Table I** (interaction): precision = fraction of an affordance model's first N NMS hotspots whose
+* **Table I** (interaction): precision = fraction of an affordance model's first N NMS hotspots (ours:
+  those the verifier's second look kept, as the system tries them) whose
   pulls (three directions, from the scanned state) moved a part (truth: > 15° / 5 cm), N = the number
   of hotspots ours tried — the same N for ours and the *annotation-style* baseline (ours' own loop
   skips hotspots on parts it has found, so its hit rate, also recorded, is lower by design);
@@ -108,14 +109,14 @@ def score_interaction(est, truth, before, after) -> dict:
     return row
 
 
-def model_hotspots(scan, weights: str, cfg: BenchmarkConfig) -> list:
-    """An affordance model's NMS hotspots on ``scan``."""
+def model_hotspots(scan, weights: str, cfg: BenchmarkConfig, verifier=None) -> list:
+    """An affordance model's NMS hotspots on ``scan`` (with ``verifier``: those its second look keeps)."""
     from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.hotspots import find_hotspots
+    from houseditto.pipeline.system import scene_hotspots
     from houseditto.train.affordance import load_affordance_model
 
     scores = predict_affordance(load_affordance_model(weights), scan, cfg.system.block)
-    return find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.system.explore.nms)
+    return scene_hotspots(scan, scores, cfg.system, verifier)
 
 
 def hotspot_pulls(robot, hotspots, cfg: BenchmarkConfig, n_tries: int) -> dict:
@@ -152,7 +153,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     from houseditto.pipeline.articulation import ArticulationEstimator
     from houseditto.pipeline.explore import explore_hotspots
     from houseditto.pipeline.robot import SimRobot
-    from houseditto.pipeline.system import load_estimator
+    from houseditto.pipeline.system import load_estimator, load_verifier
     from houseditto.train.articulation import load_articulation_model
 
     s = cfg.system
@@ -161,7 +162,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     with SimRobot(scene, s.scan, s.observe, seed=s.seed) as sim:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
-        hotspots = model_hotspots(scan, s.affordance_weights, cfg)
+        hotspots = model_hotspots(scan, s.affordance_weights, cfg, load_verifier(s))
         robot = RecordingRobot(sim)
         ours = load_estimator(s)
         parts, log = explore_hotspots(robot, hotspots, robot.wrap(ours), s.explore)
@@ -375,14 +376,35 @@ def benchmark_markdown(t: dict, meta: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _evaluate_to(path, f, cfg: BenchmarkConfig, one_thread: bool) -> dict:
-    """One scene evaluated and written to ``f`` (atomically); a worker process computes with
-    ``one_thread`` so that workers do not oversubscribe the cores."""
+def config_digest(cfg: BenchmarkConfig) -> str:
+    """SHA-256 of the benchmark config and of every weight file it names: a per-scene result is
+    reused on resume only when this matches (new weights or settings recompute the scene)."""
+    import hashlib
+    from dataclasses import asdict
+
+    from houseditto.train.checkpoint import sha256_of
+
+    text = json.dumps(asdict(cfg), sort_keys=True, default=str)
+    files = sorted({v for v in _strings(asdict(cfg)) if v.endswith(".pt") and Path(v).is_file()})
+    return hashlib.sha256((text + "".join(sha256_of(p) for p in files)).encode()).hexdigest()
+
+
+def _strings(d):
+    for v in d.values() if isinstance(d, dict) else d:
+        if isinstance(v, str):
+            yield v
+        elif isinstance(v, dict | list | tuple):
+            yield from _strings(v)
+
+
+def _evaluate_to(path, f, cfg: BenchmarkConfig, digest: str, one_thread: bool) -> dict:
+    """One scene evaluated and written to ``f`` (atomically, stamped with the config ``digest``); a
+    worker process computes with ``one_thread`` so that workers do not oversubscribe the cores."""
     import torch
 
     if one_thread:
         torch.set_num_threads(1)
-    r = evaluate_scene(path, cfg)
+    r = {**evaluate_scene(path, cfg), "config_digest": digest}
     atomic_write_json(f, r)
     return r
 
@@ -390,7 +412,7 @@ def _evaluate_to(path, f, cfg: BenchmarkConfig, one_thread: bool) -> dict:
 def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig = BenchmarkConfig(),
                   command: str = "", progress: bool = True, workers: int = 1) -> dict:
     """Evaluate every scene (resumable: ``out_dir/benchmark_scenes/NNN.json``, keyed by the scene's
-    name; ``workers`` scenes at a time in separate processes), write ``benchmark.json`` and
+    name and :func:`config_digest`; ``workers`` scenes at a time in separate processes), write ``benchmark.json`` and
     ``benchmark.md`` in ``out_dir``; returns the tables."""
     import platform
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -406,22 +428,24 @@ def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig =
     results: dict[int, dict] = {}
     todo = []
     t0 = time.perf_counter()
+    digest = config_digest(cfg)
     for i, path in enumerate(scene_paths):
         f = out / "benchmark_scenes" / f"{i:03d}.json"
-        if f.exists() and json.loads(f.read_text()).get("scene") == load_scene(path).name:
-            results[i] = json.loads(f.read_text())
+        done = json.loads(f.read_text()) if f.exists() else {}
+        if done.get("scene") == load_scene(path).name and done.get("config_digest") == digest:
+            results[i] = done
         else:
             todo.append((i, path, f))
     bar = tqdm(total=len(scene_paths), initial=len(results), desc="eval", unit="scene", disable=not progress)
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(min(workers, len(todo)), mp_context=get_context("spawn")) as pool:
-            jobs = {pool.submit(_evaluate_to, path, f, cfg, True): i for i, path, f in todo}
+            jobs = {pool.submit(_evaluate_to, path, f, cfg, digest, True): i for i, path, f in todo}
             for job in as_completed(jobs):
                 results[jobs[job]] = job.result()
                 bar.update()
     else:
         for i, path, f in todo:
-            results[i] = _evaluate_to(path, f, cfg, False)
+            results[i] = _evaluate_to(path, f, cfg, digest, False)
             bar.update()
     bar.close()
     ordered = [results[i] for i in sorted(results)]

@@ -64,10 +64,13 @@ def find_hotspots(xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, cfg: NM
     return [Hotspot(xyz[i].astype(np.float64), n, float(scores[i]), int(i)) for i, n in zip(keep, normals)]
 
 
-def save_hotspots(path: str | Path, hotspots: list[Hotspot], source: str, cfg: NMSConfig) -> None:
+def save_hotspots(path: str | Path, hotspots: list[Hotspot], source: str, cfg: NMSConfig,
+                  verifier: str | None = None) -> None:
+    """``verifier``: the verifier weights that kept these hotspots (their scores are then its own)."""
     atomic_write_json(path, {
         "format_version": HOTSPOTS_FORMAT_VERSION, "units": "m", "frame": "world, z up", "source": source,
         "nms": {"min_score": cfg.min_score, "radius_m": cfg.radius_m},
+        "score": "verifier" if verifier else "affordance", "verifier": verifier and Path(verifier).name,
         "hotspots": [{"point": [round(float(v), 5) for v in h.point], "normal": [round(float(v), 5) for v in h.normal],
                       "score": round(h.score, 5), "index": h.index} for h in hotspots]})
 

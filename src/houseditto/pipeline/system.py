@@ -1,6 +1,7 @@
 """``houseditto run``: scene in, articulated digital twin out.
 
-Simulated scene (:func:`run_scene`): scan → affordance map → hotspots → interaction loop with
+Simulated scene (:func:`run_scene`): scan → affordance map → hotspots (checked by the verifier's
+second look, :mod:`houseditto.pipeline.verifier`) → interaction loop with
 refinement (:mod:`houseditto.pipeline.explore`) → scene model (parts grouped into objects) →
 ``articulation.json`` + ``segments.npz`` + ``static.npz``, ``scene.urdf`` + ``static.obj``,
 ``viewer.html``, ``hotspots.json`` / ``hotspots.html``, ``report.md`` and ``summary.json`` in the output
@@ -20,6 +21,7 @@ import numpy as np
 
 from houseditto.pipeline.affordance_map import BlockConfig
 from houseditto.pipeline.explore import ExploreConfig
+from houseditto.pipeline.verifier import VerifyConfig
 from houseditto.sim.sensing import ObserveConfig, ScanConfig
 from houseditto.train.checkpoint import WEIGHTS_DIR
 
@@ -33,6 +35,9 @@ class SystemConfig:
     block: BlockConfig = field(default_factory=BlockConfig)
     explore: ExploreConfig = field(default_factory=ExploreConfig)
     affordance_weights: str = str(WEIGHTS_DIR / "affordance.pt")
+    verifier_weights: str = str(WEIGHTS_DIR / "verifier.pt")
+    """The hotspot verifier's second look ('' to pull wherever the affordance map says)."""
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
     articulation_weights: str = str(WEIGHTS_DIR / "articulation_full.pt")
     n_points: int = 1024
     geometry: bool = True
@@ -58,6 +63,25 @@ def load_estimator(cfg: SystemConfig):
                                  GeometryConfig() if cfg.geometry else None, seed=cfg.seed)
 
 
+def load_verifier(cfg: SystemConfig):
+    """The hotspot verifier of ``cfg`` (``None`` when ``verifier_weights`` is empty)."""
+    from houseditto.train.verifier import load_verifier_model
+
+    return load_verifier_model(cfg.verifier_weights) if cfg.verifier_weights else None
+
+
+def scene_hotspots(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None) -> list:
+    """The hotspots the robot tries, best first: point NMS on the affordance map ``scores`` and, with
+    a ``verifier``, its second look (:func:`houseditto.pipeline.verifier.find_verified_hotspots`)."""
+    from houseditto.pipeline.hotspots import find_hotspots
+    from houseditto.pipeline.verifier import find_verified_hotspots
+
+    eyes = np.asarray(scan.meta["viewpoints"])
+    if verifier is None:
+        return find_hotspots(scan.xyz, scores, eyes, cfg.explore.nms)
+    return find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg.explore.nms, cfg.verify)
+
+
 def static_points(scan, parts, margin_m: float) -> np.ndarray:
     """(N,) bool: scan points farther than ``margin_m`` from every part's segment."""
     from houseditto.pipeline.scene_model import near_segments
@@ -71,7 +95,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     from houseditto.assets.scene_spec import load_scene
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.explore import explore_hotspots
-    from houseditto.pipeline.hotspots import find_hotspots, save_hotspots
+    from houseditto.pipeline.hotspots import save_hotspots
     from houseditto.pipeline.robot import SimRobot
     from houseditto.pipeline.scene_model import SceneModel, group_objects
     from houseditto.sim.camera import SensorNoise
@@ -84,6 +108,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         scene_path = default_scene(out / "scene")
     scene = load_scene(scene_path)
     affordance = load_affordance_model(cfg.affordance_weights)
+    verifier = load_verifier(cfg)
     estimator = load_estimator(cfg)
     timings = {}
     t0 = time.perf_counter()
@@ -94,9 +119,10 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         _stage(progress, f"affordance on {len(scan):,} points")
         t = time.perf_counter()
         scores = predict_affordance(affordance, scan, cfg.block, progress)
-        hotspots = find_hotspots(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.explore.nms)
+        hotspots = scene_hotspots(scan, scores, cfg, verifier)
         timings["affordance_s"] = time.perf_counter() - t
-        save_hotspots(out / "hotspots.json", hotspots, str(cfg.affordance_weights), cfg.explore.nms)
+        save_hotspots(out / "hotspots.json", hotspots, str(cfg.affordance_weights), cfg.explore.nms,
+                      cfg.verifier_weights or None)
         write_affordance_viewer(scan, scores, hotspots, out / "hotspots.html", f"{scene.name}: hotspots")
         _stage(progress, f"{len(hotspots)} hotspots; interacting")
         t = time.perf_counter()

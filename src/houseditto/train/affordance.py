@@ -10,9 +10,7 @@ with the same ``--out`` resumes.
 
 from __future__ import annotations
 
-import json
-import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -53,15 +51,6 @@ def f1_at(scores: np.ndarray, labels: np.ndarray, threshold: float = 0.5) -> flo
     tp = float((pred & (labels == 1)).sum())
     denom = pred.sum() + (labels == 1).sum()
     return 2 * tp / denom if denom else float("nan")
-
-
-def _set_seed(seed: int) -> None:
-    import random
-
-    import torch
-
-    random.seed(seed)
-    torch.manual_seed(seed)  # numpy randomness is drawn from explicit Generators
 
 
 def evaluate_blocks(model, loader) -> dict:
@@ -115,13 +104,13 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
 
     from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks
     from houseditto.models.affordance import AffordanceNet, bce_dice_loss
-    from houseditto.train.loop import log_epoch, resume, save_epoch, train_epoch
+    from houseditto.train.loop import fit, set_seed
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    _set_seed(cfg.seed)
+    set_seed(cfg.seed)
     train_ds = AffordanceBlocks(list(cfg.data), cfg.n_points, cfg.block_m, cfg.blocks_per_scene, seed=cfg.seed,
                                 label=cfg.label, mined=cfg.mined)
     val_ds = AffordanceBlocks(list(cfg.val), cfg.n_points, cfg.block_m, cfg.val_blocks_per_scene, NO_AUGMENT,
@@ -130,30 +119,17 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     model = AffordanceNet(cfg.net)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
-    config = json.loads(json.dumps(asdict(cfg)))
-    history, start_epoch = resume(out, model, opt, sched)
-    if cfg.init and start_epoch == 0:
-        from houseditto.train.checkpoint import load_weights
 
-        model.load_state_dict(load_weights(cfg.init)["model"])
-    t0 = time.time()
-    for epoch in range(start_epoch, cfg.epochs):
-        train_ds.set_epoch(epoch)
-        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
-        loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True)
-        train_loss = train_epoch(model, opt, loader,
-                                 lambda b: (bce_dice_loss(model(b["points"]), b["labels"]), {}),
-                                 f"epoch {epoch + 1}/{cfg.epochs}", progress)
-        sched.step()
-        metrics = {"epoch": epoch + 1, "train_loss": train_loss, "lr": sched.get_last_lr()[0],
-                   "minutes": (time.time() - t0) / 60.0, **evaluate_blocks(model, val_loader),
-                   **hotspot_precision_proxy(model, cfg.val, cfg.val_scenes_for_hotspots)}
-        history.append(metrics)
-        save_epoch(out, model, opt, sched, config, history, "affordance", "val_ap")
-        log_epoch(metrics, progress)
-        if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:
-            break
-    return history
+    def load_init():
+        if cfg.init:
+            from houseditto.train.checkpoint import load_weights
+
+            model.load_state_dict(load_weights(cfg.init)["model"])
+
+    return fit(cfg, out, model, opt, sched, train_ds, lambda b: (bce_dice_loss(model(b["points"]), b["labels"]), {}),
+               lambda: {**evaluate_blocks(model, val_loader),
+                        **hotspot_precision_proxy(model, cfg.val, cfg.val_scenes_for_hotspots)},
+               "affordance", "val_ap", progress, on_fresh_start=load_init)
 
 
 def load_affordance_model(path):

@@ -10,9 +10,7 @@ epoch and ``best.pt`` on the best validation IoU; rerunning with the same ``--ou
 
 from __future__ import annotations
 
-import json
-import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -60,11 +58,10 @@ def validate(model, dataset, n: int) -> dict:
 
 def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> list[dict]:
     import torch
-    from torch.utils.data import DataLoader
 
     from houseditto.data.datasets import NO_AUGMENT, ArticulationSamples
     from houseditto.models.articulation import ArticulationNet, articulation_loss
-    from houseditto.train.loop import log_epoch, resume, save_epoch, train_epoch
+    from houseditto.train.loop import fit
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -76,29 +73,13 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
     model = ArticulationNet(cfg.net)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
-    config = json.loads(json.dumps(asdict(cfg)))
-    history, start = resume(out, model, opt, sched)
-    t0 = time.time()
+
     def loss_fn(batch):
         pred = model(batch["before"], batch["after"], batch["contact_before"], batch["contact_after"])
         return articulation_loss(pred, batch, cfg.net.variant)
 
-    for epoch in range(start, cfg.epochs):
-        train_ds.set_epoch(epoch)
-        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
-        loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True,
-                            collate_fn=collate)
-        train_loss = train_epoch(model, opt, loader, loss_fn, f"epoch {epoch + 1}/{cfg.epochs}", progress)
-        sched.step()
-        model.eval()
-        metrics = {"epoch": epoch + 1, "train_loss": train_loss, "minutes": (time.time() - t0) / 60.0,
-                   **validate(model, val_ds, cfg.val_samples)}
-        history.append(metrics)
-        save_epoch(out, model, opt, sched, config, history, "articulation", "net_iou")
-        log_epoch(metrics, progress)
-        if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:
-            break
-    return history
+    return fit(cfg, out, model, opt, sched, train_ds, loss_fn, lambda: validate(model, val_ds, cfg.val_samples),
+               "articulation", "net_iou", progress, collate_fn=collate)
 
 
 def load_articulation_model(path):

@@ -32,6 +32,16 @@ class RunConfig:
     max_minutes: float = 0.0
 
 
+def set_seed(seed: int) -> None:
+    """Seed Python's and torch's generators (numpy randomness is drawn from explicit Generators)."""
+    import random
+
+    import torch
+
+    random.seed(seed)
+    torch.manual_seed(seed)
+
+
 def train_epoch(model, opt, loader, loss_fn, desc: str, progress: bool) -> float:
     """One pass: ``loss_fn(batch) → (loss, {name: float})``; returns the mean loss."""
     import numpy as np
@@ -66,6 +76,42 @@ def resume(out: Path, model, opt, sched) -> tuple[list[dict], int]:
     opt.load_state_dict(ck["optimizer"])
     sched.load_state_dict(ck["scheduler"])
     return ck["history"], ck["epoch"]
+
+
+def fit(cfg: RunConfig, out: Path, model, opt, sched, train_ds, loss_fn, validate, kind: str, best_key: str,
+        progress: bool, collate_fn=None, on_fresh_start=None) -> list[dict]:
+    """The epoch loop every training shares: resume from ``out/last.pt`` (else call
+    ``on_fresh_start()``, e.g. to load initial weights), then per epoch a shuffled pass
+    (``loss_fn(batch) → (loss, {name: float})``; the order a function of seed and epoch), a scheduler
+    step, ``validate() → {metric: value}`` in eval mode, and the bookkeeping of :func:`save_epoch`;
+    stops after the epoch that passes ``cfg.max_minutes``. Returns the history."""
+    import time
+    from dataclasses import asdict
+
+    import torch
+    from torch.utils.data import DataLoader
+
+    config = json.loads(json.dumps(asdict(cfg)))
+    history, start = resume(out, model, opt, sched)
+    if start == 0 and on_fresh_start is not None:
+        on_fresh_start()
+    t0 = time.time()
+    for epoch in range(start, cfg.epochs):
+        train_ds.set_epoch(epoch)
+        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
+        loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True,
+                            collate_fn=collate_fn)
+        train_loss = train_epoch(model, opt, loader, loss_fn, f"epoch {epoch + 1}/{cfg.epochs}", progress)
+        sched.step()
+        model.eval()
+        metrics = {"epoch": epoch + 1, "train_loss": train_loss, "lr": sched.get_last_lr()[0],
+                   "minutes": (time.time() - t0) / 60.0, **validate()}
+        history.append(metrics)
+        save_epoch(out, model, opt, sched, config, history, kind, best_key)
+        log_epoch(metrics, progress)
+        if cfg.max_minutes and (time.time() - t0) / 60.0 > cfg.max_minutes:
+            break
+    return history
 
 
 def save_epoch(out: Path, model, opt, sched, config: dict, history: list[dict], kind: str, best_key: str) -> None:

@@ -1,0 +1,123 @@
+"""A second look at each hotspot: a local classifier on the scan around it, in the hotspot's frame.
+
+The scene-wide affordance net sees 1.5 m blocks thinned to 2048 points (~5 cm apart): enough to find
+fronts, too coarse to tell a sliding wardrobe's fixed panel (2.5 cm behind the sliding one) from the
+sliding one, or a counter's seamless front from a cabinet door. The verifier looks again at every
+candidate hotspot with a small window of the scan at full density, and scores whether pulling there
+moves a part; it was trained on the affordance net's own hotspots and their pull outcomes
+(:mod:`houseditto.data.verifier_data`).
+
+Hotspot frame: origin at the hotspot, +x the horizontal part of its surface normal (out of the
+surface; for an upward-facing surface, towards the nearest camera), +z world up, +y = z × x. The
+window: |y|, |z| ≤ ``half_m``, x in ``depth_m``. Crop layout (P, 7) float32: x, y, z in the hotspot
+frame (m), rgb in [0, 1], height above the floor (m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CROP_CHANNELS = 7
+
+
+@dataclass(frozen=True)
+class CropConfig:
+    half_m: float = 0.5
+    depth_m: tuple[float, float] = (-0.4, 0.25)
+    n_points: int = 1024
+
+
+@dataclass(frozen=True)
+class VerifyConfig:
+    """``candidates``: affordance NMS hotspots looked at again; kept are those the verifier scores
+    ≥ ``min_score``, best first (the NMS's ``max_hotspots`` still caps them)."""
+
+    candidates: int = 400
+    min_score: float = 0.5
+    crop: CropConfig = CropConfig()
+
+
+def hotspot_frame(point: np.ndarray, normal: np.ndarray, eyes: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation whose rows are the hotspot frame's x, y, z axes in world coordinates."""
+    x = np.array([normal[0], normal[1], 0.0], np.float64)
+    if np.linalg.norm(x) < 0.3:  # facing up or down: look from the nearest camera's side
+        near = eyes[np.argmin(np.linalg.norm(eyes - point, axis=1))] if len(eyes) else point + np.array([1.0, 0, 0])
+        x = np.array([near[0] - point[0], near[1] - point[1], 0.0])
+        if np.linalg.norm(x) < 1e-6:
+            x = np.array([1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    z = np.array([0.0, 0.0, 1.0])
+    return np.stack([x, np.cross(z, x), z])
+
+
+def crop_hotspot(tree, xyz: np.ndarray, rgb: np.ndarray, point: np.ndarray, normal: np.ndarray,
+                 eyes: np.ndarray, cfg: CropConfig) -> np.ndarray:
+    """(M, 7) float32: every scan point in the hotspot's window (``tree``: a cKDTree of ``xyz``)."""
+    reach = float(np.linalg.norm([cfg.half_m, cfg.half_m, max(abs(d) for d in cfg.depth_m)]))
+    near = np.asarray(tree.query_ball_point(point, reach), np.int64)
+    rot = hotspot_frame(np.asarray(point, np.float64), np.asarray(normal, np.float64), eyes)
+    local = (xyz[near] - point) @ rot.T
+    inside = ((local[:, 0] >= cfg.depth_m[0]) & (local[:, 0] <= cfg.depth_m[1])
+              & (np.abs(local[:, 1]) <= cfg.half_m) & (np.abs(local[:, 2]) <= cfg.half_m))
+    near, local = near[inside], local[inside]
+    return np.concatenate([local, rgb[near], xyz[near, 2:3]], 1).astype(np.float32)
+
+
+def sample_crop(crop: np.ndarray, n_points: int, rng: np.random.Generator) -> np.ndarray:
+    """(n_points, 7): a random subset of the crop (with repeats when it has fewer points)."""
+    if len(crop) == 0:
+        return np.zeros((n_points, CROP_CHANNELS), np.float32)
+    return crop[rng.choice(len(crop), n_points, replace=len(crop) < n_points)]
+
+
+def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig,
+                    seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Network inputs for ``hotspots``: crops (H, n_points, 7) and the normals' z in the frame (H,)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(xyz)
+    rng = np.random.default_rng(seed)
+    crops = [sample_crop(crop_hotspot(tree, xyz, rgb, h.point, h.normal, eyes, cfg), cfg.n_points, rng)
+             for h in hotspots]
+    crops = np.stack(crops) if crops else np.zeros((0, cfg.n_points, CROP_CHANNELS), np.float32)
+    return crops, np.array([h.normal[2] for h in hotspots], np.float32)
+
+
+def verify_scores(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray,
+                  cfg: VerifyConfig = VerifyConfig(), batch_size: int = 32) -> np.ndarray:
+    """(H,) probability, per hotspot, that pulling there moves a part (the verifier's second look)."""
+    import torch
+
+    crops, nz = verifier_inputs(xyz, rgb, hotspots, eyes, cfg.crop)
+    model.eval()
+    out = []
+    with torch.no_grad():
+        for i in range(0, len(crops), batch_size):
+            logits = model(torch.from_numpy(crops[i:i + batch_size]), torch.from_numpy(nz[i:i + batch_size]))
+            out.append(torch.sigmoid(logits).numpy())
+    return np.concatenate(out) if out else np.zeros(0, np.float32)
+
+
+def verified_hotspots(model, xyz: np.ndarray, rgb: np.ndarray, candidates, eyes: np.ndarray,
+                      cfg: VerifyConfig = VerifyConfig(), max_hotspots: int = 200) -> list:
+    """The candidates the verifier keeps (score ≥ ``min_score``), best first, each carrying the
+    verifier's score; at most ``max_hotspots``."""
+    from dataclasses import replace
+
+    scores = verify_scores(model, xyz, rgb, candidates, eyes, cfg)
+    order = np.argsort(-scores, kind="stable")
+    return [replace(candidates[i], score=float(scores[i])) for i in order if scores[i] >= cfg.min_score][:max_hotspots]
+
+
+def find_verified_hotspots(verifier, xyz: np.ndarray, rgb: np.ndarray, scores: np.ndarray, eyes: np.ndarray,
+                           nms, cfg: VerifyConfig = VerifyConfig()) -> list:
+    """Point NMS on the affordance map for ``cfg.candidates`` candidates, then the verifier's second
+    look keeps at most ``nms.max_hotspots`` of them (their ``score`` is then the verifier's)."""
+    from dataclasses import replace
+
+    from houseditto.pipeline.hotspots import find_hotspots
+
+    candidates = find_hotspots(xyz, scores, eyes, replace(nms, max_hotspots=max(cfg.candidates, nms.max_hotspots)))
+    return verified_hotspots(verifier, xyz, rgb, candidates, eyes, cfg, nms.max_hotspots)
