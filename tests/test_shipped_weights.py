@@ -33,6 +33,14 @@ def test_shipped_articulation_weights_load_with_checksums(variant):
     assert model.cfg.variant == variant and sum(p.numel() for p in model.parameters()) > 1_000_000
 
 
+@pytest.mark.parametrize("name", ["verifier.pt", "verifier_last.pt"])
+def test_shipped_verifier_weights_load_with_checksums(name):
+    from houseditto.train.verifier import load_verifier_model
+
+    model = load_verifier_model(WEIGHTS / name)
+    assert sum(p.numel() for p in model.parameters()) > 300_000
+
+
 def test_self_supervised_hotspots_open_parts_of_a_room(one_room_apartment):
     model = load_affordance_model(WEIGHTS / "affordance.pt")
     with PyBulletWorld(load_scene(one_room_apartment)) as world:
@@ -61,5 +69,5 @@ def test_shipped_verifier_keeps_the_hotspots_that_open_parts(one_room_apartment)
         plain = find_hotspots(scan.xyz, scores, eyes)
         kept = find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, NMSConfig())
         p_plain, o_kept = precision(judge_hotspots(world, plain)), judge_hotspots(world, kept)
-        assert len(kept) >= 5 and precision(o_kept) >= p_plain + 0.05  # measured: MEASURED
-        assert len({o.moved_part for o in o_kept if o.success}) >= 0.6 * len(world.joints)
+        assert len(kept) >= 5 and precision(o_kept) >= p_plain + 0.1  # measured 0.81 (153) vs 0.57 (200)
+        assert len({o.moved_part for o in o_kept if o.success}) >= 0.7 * len(world.joints)  # measured 16/19
