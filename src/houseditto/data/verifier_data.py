@@ -65,8 +65,10 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.pipeline.verifier import crop_hotspot
+    from houseditto.sim.camera import voxel_downsample
     from houseditto.sim.sensing import scan_scene
     from houseditto.sim.world import PyBulletWorld
+    from houseditto.types import PointCloud
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -82,11 +84,12 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
             categories = [o.category for o in world.scene.objects]
         finally:
             world.close()
-    tree = cKDTree(scan.xyz)
+    vox = voxel_downsample(PointCloud(scan.xyz, scan.rgb), cfg.crop.voxel_m)  # as verifier_inputs sees it
+    tree = cKDTree(vox.xyz)
     crops = np.zeros((len(hotspots), cfg.store_points, CROP_CHANNELS), np.float16)
     counts = np.zeros(len(hotspots), np.int32)
     for k, h in enumerate(hotspots):
-        c = crop_hotspot(tree, scan.xyz, scan.rgb, h.point, h.normal, eyes, cfg.crop)
+        c = crop_hotspot(tree, vox.xyz, vox.rgb, h.point, h.normal, eyes, cfg.crop)
         if len(c) > cfg.store_points:
             c = c[rng.choice(len(c), cfg.store_points, replace=False)]
         crops[k, :len(c)], counts[k] = c, len(c)

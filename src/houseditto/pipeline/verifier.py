@@ -24,9 +24,13 @@ CROP_CHANNELS = 7
 
 @dataclass(frozen=True)
 class CropConfig:
+    """The window (m, hotspot frame) and the points drawn from it; ``voxel_m``: the scan is thinned to
+    this first (the training scans' voxel), so that a denser scan, e.g. a user's, looks the same."""
+
     half_m: float = 0.5
     depth_m: tuple[float, float] = (-0.4, 0.25)
     n_points: int = 1024
+    voxel_m: float = 0.025
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,11 @@ def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray
     """Network inputs for ``hotspots``: crops (H, n_points, 7) and the normals' z in the frame (H,)."""
     from scipy.spatial import cKDTree
 
+    from houseditto.sim.camera import voxel_downsample
+    from houseditto.types import PointCloud
+
+    vox = voxel_downsample(PointCloud(xyz, rgb), cfg.voxel_m)
+    xyz, rgb = vox.xyz, vox.rgb
     tree = cKDTree(xyz)
     rng = np.random.default_rng(seed)
     crops = [sample_crop(crop_hotspot(tree, xyz, rgb, h.point, h.normal, eyes, cfg), cfg.n_points, rng)
