@@ -9,7 +9,7 @@ the affordance map, point NMS (score ≥ 0.5, 15 cm), pull every hotspot in the 
 and count it a success when a part moved > 15° / 5 cm. NMS keeps points in descending score order, so
 the hotspots at a higher threshold are exactly the kept ones scoring above it: one set of pulls gives
 precision at every threshold. With ``--verifier``, the first model is also scored with the
-verifier's second look (``pipeline/verifier.py``: its 300 best NMS candidates, those the verifier
+verifier's second look (``pipeline/verifier.py``: its 400 best NMS candidates, those the verifier
 scores ≥ 0.5 kept, best first, at most 200); its thresholds apply to the verifier's score. Val
 scenes 20 and on are the verifier's own validation set; keep ``--scenes`` ≤ 20. Also times
 inference on a 200k-point scan (a dense 640×480 / 1.5 cm scan of the first val scene, cut to 200k

@@ -35,8 +35,9 @@ class CropConfig:
 
 @dataclass(frozen=True)
 class VerifyConfig:
-    """``candidates``: affordance NMS hotspots looked at again; kept are those the verifier scores
-    ≥ ``min_score``, best first (the NMS's ``max_hotspots`` still caps them)."""
+    """``candidates``: affordance NMS hotspots looked at again (at least the NMS's ``max_hotspots``:
+    the system's loop looks at all its 1000); kept are those the verifier scores ≥ ``min_score``,
+    best first, at most ``max_hotspots``."""
 
     candidates: int = 400
     min_score: float = 0.5
