@@ -57,18 +57,15 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
     from dataclasses import replace
 
     import torch
-    from scipy.spatial import cKDTree
 
     from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
     from houseditto.eval.hotspot_precision import judge_hotspots
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
-    from houseditto.pipeline.verifier import crop_hotspot
-    from houseditto.sim.camera import voxel_downsample
+    from houseditto.pipeline.verifier import hotspot_windows
     from houseditto.sim.sensing import scan_scene
     from houseditto.sim.world import PyBulletWorld
-    from houseditto.types import PointCloud
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -84,12 +81,9 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
             categories = [o.category for o in world.scene.objects]
         finally:
             world.close()
-    vox = voxel_downsample(PointCloud(scan.xyz, scan.rgb), cfg.crop.voxel_m)  # as verifier_inputs sees it
-    tree = cKDTree(vox.xyz)
     crops = np.zeros((len(hotspots), cfg.store_points, CROP_CHANNELS), np.float16)
     counts = np.zeros(len(hotspots), np.int32)
-    for k, h in enumerate(hotspots):
-        c = crop_hotspot(tree, vox.xyz, vox.rgb, h.point, h.normal, eyes, cfg.crop)
+    for k, c in enumerate(hotspot_windows(scan.xyz, scan.rgb, hotspots, eyes, cfg.crop)):
         if len(c) > cfg.store_points:
             c = c[rng.choice(len(c), cfg.store_points, replace=False)]
         crops[k, :len(c)], counts[k] = c, len(c)

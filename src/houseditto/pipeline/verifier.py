@@ -77,20 +77,24 @@ def sample_crop(crop: np.ndarray, n_points: int, rng: np.random.Generator) -> np
     return crop[rng.choice(len(crop), n_points, replace=len(crop) < n_points)]
 
 
-def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig,
-                    seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Network inputs for ``hotspots``: crops (H, n_points, 7) and the normals' z in the frame (H,)."""
+def hotspot_windows(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig) -> list:
+    """Every point of each hotspot's window (:func:`crop_hotspot`), the scan first thinned to
+    ``cfg.voxel_m``: what the verifier sees, at training and at run time alike."""
     from scipy.spatial import cKDTree
 
     from houseditto.sim.camera import voxel_downsample
     from houseditto.types import PointCloud
 
     vox = voxel_downsample(PointCloud(xyz, rgb), cfg.voxel_m)
-    xyz, rgb = vox.xyz, vox.rgb
-    tree = cKDTree(xyz)
+    tree = cKDTree(vox.xyz)
+    return [crop_hotspot(tree, vox.xyz, vox.rgb, h.point, h.normal, eyes, cfg) for h in hotspots]
+
+
+def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig,
+                    seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Network inputs for ``hotspots``: crops (H, n_points, 7) and the normals' z in the frame (H,)."""
     rng = np.random.default_rng(seed)
-    crops = [sample_crop(crop_hotspot(tree, xyz, rgb, h.point, h.normal, eyes, cfg), cfg.n_points, rng)
-             for h in hotspots]
+    crops = [sample_crop(c, cfg.n_points, rng) for c in hotspot_windows(xyz, rgb, hotspots, eyes, cfg)]
     crops = np.stack(crops) if crops else np.zeros((0, cfg.n_points, CROP_CHANNELS), np.float32)
     return crops, np.array([h.normal[2] for h in hotspots], np.float32)
 
