@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -224,6 +226,18 @@ class PullResult:
     truth: PullTruth
 
 
+class JointSource(StrEnum):
+    """Which stage decided a joint (a ``str``: it is written as its value in ``articulation.json``)."""
+
+    NETWORK = "network"
+    """The articulation network's consensus; the geometric stage was off or found no usable fit."""
+    GEOMETRY = "geometry"
+    """An accepted geometric fit of the mobile points' rigid motion."""
+    UNACCEPTED_FIT = "geometry, unaccepted"
+    """A fit that failed acceptance yet explains more of the scene than the network's motion: its joint
+    is kept, but refinement and merging do not count it as accepted."""
+
+
 @dataclass(frozen=True)
 class JointEstimate:
     """One interaction's articulation estimate, world frame.
@@ -246,3 +260,57 @@ class JointEstimate:
     type_confidence: float
     fit_rmse_m: float = float("nan")
     fit_inlier_ratio: float = float("nan")
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a robot sees of a place: a fused cloud (world frame, metres) and the positions ``eyes``
+    (V, 3) float64, metres, world frame, of the cameras it was fused from — ``None`` when unknown (a
+    user's recorded file may not say)."""
+
+    cloud: PointCloud
+    eyes: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """One observed interaction: the place seen ``before`` and ``after`` a part was moved, and the
+    contact point (3,) float64, metres, world frame, before and after (where the hand or gripper
+    touched the part, and where that point of the part ended up)."""
+
+    before: Observation
+    after: Observation
+    contact_before: np.ndarray
+    contact_after: np.ndarray
+
+    @property
+    def eyes(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The (before, after) camera positions, or ``None`` when either is unknown."""
+        if self.before.eyes is None or self.after.eyes is None:
+            return None
+        return self.before.eyes, self.after.eyes
+
+
+class Robot(Protocol):
+    """What the interactive system may do to a scene, and nothing more: scan, look, pull, reset.
+
+    A simulated scene (:class:`houseditto.sim.robot.SimRobot`), a scripted robot in tests, or a real
+    robot's driver satisfy it. Every position is world frame (z up), metres."""
+
+    def scan(self, progress: bool = False) -> ScenePointCloud:
+        """The whole scene, fused and voxel-downsampled; ``meta['viewpoints']`` lists the camera eyes."""
+        ...
+
+    def observe(self, centre: np.ndarray, normal: np.ndarray) -> Observation:
+        """A fused partial cloud around ``centre`` (3,) seen from the side unit ``normal`` points to."""
+        ...
+
+    def pull(self, point: np.ndarray, normal: np.ndarray, direction: np.ndarray,
+             distance_m: float) -> PullObservation:
+        """Grasp the surface at ``point`` (facing ``normal``) and pull along unit ``direction`` until the
+        contact has travelled ``distance_m`` or stops; the part stays where the pull left it."""
+        ...
+
+    def reset(self) -> None:
+        """Return the scene to the state it was scanned in."""
+        ...
