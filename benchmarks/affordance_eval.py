@@ -28,7 +28,7 @@ import numpy as np
 
 from houseditto.assets.apartment import split_seed, write_apartment
 from houseditto.assets.scene_spec import load_scene
-from houseditto.eval.hotspot_precision import judge_hotspots, precision
+from houseditto.sim.judge import judge_hotspots, precision
 from houseditto.io_utils import atomic_write_json
 from houseditto.pipeline.affordance_map import predict_affordance
 from houseditto.pipeline.hotspots import NMSConfig, find_hotspots

@@ -31,7 +31,7 @@ from houseditto.assets.scene_spec import load_scene
 from houseditto.data.exploration import CollectConfig, interaction_sample, refinement_sample
 from houseditto.eval.metrics import joint_errors, summarise
 from houseditto.io_utils import atomic_write_json
-from houseditto.pipeline.aggregate import geometric_only
+from houseditto.pipeline.aggregate import GeometryConfig, geometric_only
 from houseditto.pipeline.articulation import ArticulationEstimator
 from houseditto.sim.gripper import FloatingBallGripper
 from houseditto.sim.oracle import opening_grasps, part_front_normal
@@ -39,6 +39,7 @@ from houseditto.sim.sensing import observe_object
 from houseditto.sim.world import PyBulletWorld
 from houseditto.train.articulation import load_articulation_model
 from houseditto.train.checkpoint import WEIGHTS_DIR
+from houseditto.types import Interaction
 
 VARIANTS = ("full", "no-heatmap", "screwnet")
 
@@ -82,17 +83,17 @@ def methods(model_paths: dict) -> dict:
     for v, path in model_paths.items():
         model = load_articulation_model(path)
         out[f"{v} (network)"] = ArticulationEstimator(model, 1024, geometry=None)
-        out[f"{v} + geometry"] = ArticulationEstimator(model, 1024)
+        out[f"{v} + geometry"] = ArticulationEstimator(model, 1024, GeometryConfig())
     return out
 
 
 def estimate(method, s):
-    args = (s["before_xyz"], s["before_rgb"], s["after_xyz"], s["after_rgb"], s["contact_before"],
-            s["contact_after"])
     eyes = (s["before_eyes"], s["after_eyes"])
     if method == "classical":
         return geometric_only(s["before_xyz"], s["after_xyz"], s["contact_before"], s["contact_after"], eyes=eyes)
-    return method.estimate(*args, s["centre"], eyes)
+    interaction = Interaction.of_arrays(s["before_xyz"], s["before_rgb"], s["after_xyz"], s["after_rgb"],
+                                        s["contact_before"], s["contact_after"], eyes)
+    return method.estimate(interaction, s["centre"])
 
 
 COLUMNS = [("n", "n", "{:d}"), ("iou", "IoU", "{:.3f}"), ("prismatic_axis_deg_mean", "pri axis°", "{:.2f}"),

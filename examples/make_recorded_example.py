@@ -21,10 +21,10 @@ import numpy as np
 
 from houseditto.assets.apartment import write_object_scene
 from houseditto.assets.scene_spec import load_scene
-from houseditto.pipeline.robot import SimRobot
 from houseditto.scan_io import write_ply
 from houseditto.sim.camera import SensorNoise
 from houseditto.sim.oracle import opening_grasps
+from houseditto.sim.robot import SimRobot
 from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object
 from houseditto.types import ObjectObservation
 
@@ -60,13 +60,13 @@ def main() -> None:
                 look = observe_object(world, centre, [1.0, 0.0, 0.0], observe, noise, seed=k)
                 grasps = opening_grasps(ObjectObservation(look.cloud, look.centre, look.camera_eyes), k, joint)
                 for point, normal, direction in grasps:
-                    before = robot.observe(point, normal)
+                    before = robot.observe(point, normal).cloud
                     pulled = robot.gripper.pull(point, normal, direction, 0.25)
                     if pulled.observed.grasped and pulled.observed.gripper_displacement_m > 0.05:
                         break
                 else:
                     continue
-                after = robot.observe(point, normal)
+                after = robot.observe(point, normal).cloud
                 name = f"{len(records):03d}"
                 for tag, cloud in (("before", before), ("after", after)):
                     xyz, rgb = _crop(cloud, point)

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, point_line_distance
-from houseditto.geometry import best_icp, estimate_normals, kabsch, screw_from_motion
+from houseditto.geometry import estimate_normals, icp, kabsch, screw_from_motion
 
 
 def _slab(rng, n=3000):
@@ -54,7 +54,7 @@ def test_icp_recovers_a_door_opening_from_resampled_points():
     before, after_src = _slab(rng), _slab(rng)  # two different samplings of the same door
     r = Rotation.from_rotvec([0, 0, np.deg2rad(25)]).as_matrix()
     after = after_src @ r.T
-    fit = best_icp(before, after)
+    fit = icp(before, after, init_t=after.mean(axis=0) - before.mean(axis=0))
     s = screw_from_motion(fit.rotation, fit.translation, before.mean(axis=0))
     assert s.joint_type == REVOLUTE
     assert np.rad2deg(axis_angle_error(s.axis, [0, 0, 1])) < 1.0

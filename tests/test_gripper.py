@@ -9,7 +9,8 @@ import pytest
 from houseditto.assets.furniture import ARTICULATED
 from houseditto.assets.scene_spec import load_scene
 from houseditto.conventions import axis_angle_error, point_line_distance
-from houseditto.geometry import fit_part_motion, screw_from_motion
+from houseditto.geometry import screw_from_motion
+from houseditto.pipeline.aggregate import GeometryConfig, fit_moving_part
 from houseditto.sim.gripper import FloatingBallGripper, pull_directions
 from houseditto.sim.oracle import part_front_normal, pull_open
 from houseditto.sim.sensing import observe_object
@@ -114,10 +115,11 @@ def test_rigid_fit_of_true_part_points_recovers_the_joint(category, seed, object
         before = observe_object(world, joint.part_centre, FRONT)
         res = pull_open(FloatingBallGripper(world), before, k, joint)
         after = observe_object(world, joint.part_centre, FRONT)
-        src = before.cloud.xyz[before.cloud.truth.part_index == k].astype(np.float64)
-        dst = after.cloud.xyz[after.cloud.truth.part_index == k].astype(np.float64)
-        fit = fit_part_motion(src, dst, res.observed.contact_before, res.observed.contact_after)
-        screw = screw_from_motion(fit.rotation, fit.translation, src.mean(axis=0))
+        b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+        mask_b, mask_a = before.cloud.truth.part_index == k, after.cloud.truth.part_index == k
+        fit = fit_moving_part(b, a, res.observed.contact_before, res.observed.contact_after,
+                              [(mask_b, mask_a, ())], GeometryConfig())[0]
+        screw = screw_from_motion(fit.rotation, fit.translation, b[mask_b].mean(axis=0))
         assert screw.joint_type == joint.joint_type
         assert np.rad2deg(axis_angle_error(screw.axis, joint.axis)) < 1.0
         delta = res.truth.joint_deltas[joint.name]

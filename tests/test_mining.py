@@ -27,7 +27,7 @@ def mined(dataset, tmp_path_factory):
 def test_mined_labels_are_the_pull_outcomes_on_the_stored_scan(mined):
     from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
-    from houseditto.eval.hotspot_precision import judge_hotspots
+    from houseditto.sim.judge import judge_hotspots
     from houseditto.pipeline.hotspots import Hotspot
     from houseditto.sim.world import PyBulletWorld
 

@@ -9,7 +9,10 @@ import pytest
 
 from houseditto.errors import InputFileError
 from houseditto.export.urdf import oriented_box, scene_urdf, voxel_surface_obj, write_scene_urdf
-from houseditto.pipeline.explore import ExploreConfig, cloud_changed, orient_opening, spread_order
+from houseditto.pipeline.loop.config import ExploreConfig
+from houseditto.pipeline.loop.queue import spread_order
+from houseditto.pipeline.loop.rounds import orient_opening
+from houseditto.pipeline.loop.trial import cloud_changed
 from houseditto.pipeline.scene_model import DiscoveredPart, SceneModel, group_objects, near_segments
 from houseditto.types import JointEstimate
 
@@ -137,7 +140,7 @@ def test_cloud_changed_needs_enough_moved_points():
 
 
 def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_and_drawers_do_not():
-    from houseditto.pipeline.explore import find_same_part
+    from houseditto.pipeline.loop.partbook import find_same_part
 
     def front(z0, z1, seed, joint="revolute"):
         """A front's segment as the observations give it: the 1 cm voxel grid, centroids jittered by 1 mm."""

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from houseditto.assets.scene_spec import load_scene
-from houseditto.eval.hotspot_precision import judge_hotspots, precision
+from houseditto.sim.judge import judge_hotspots, precision
 from houseditto.pipeline.affordance_map import predict_affordance
 from houseditto.pipeline.hotspots import NMSConfig, find_hotspots
 from houseditto.sim.sensing import ScanConfig, scan_scene

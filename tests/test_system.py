@@ -123,7 +123,7 @@ def test_recorded_input_errors_name_the_file(tmp_path):
     (tmp_path / "interactions.json").write_text(json.dumps(doc))
     # y up: the camera positions are turned z up like the clouds; the other clouds carry none
     loaded = load_interactions(tmp_path)
-    assert loaded[0].before.meta["camera_eyes"] == [[0.0, -2.0, 1.0]] and "camera_eyes" not in loaded[0].after.meta
+    assert loaded[0].before.eyes.tolist() == [[0.0, -2.0, 1.0]] and loaded[0].after.eyes is None
     doc["interactions"][0]["eyes_before"] = [[0.0, 1.0]]
     (tmp_path / "interactions.json").write_text(json.dumps(doc))
     with pytest.raises(InputFileError, match=r"interaction 0: eyes_before must be a non-empty list"):

@@ -109,7 +109,7 @@ def test_verifier_data_labels_are_the_benchmark_judge(verifier_data):
     from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
     from houseditto.data.verifier_data import load_verifier_data
-    from houseditto.eval.hotspot_precision import judge_hotspots
+    from houseditto.sim.judge import judge_hotspots
     from houseditto.sim.world import PyBulletWorld
 
     out, seeds, _, totals = verifier_data

@@ -29,8 +29,8 @@ MOVED_REVOLUTE_RAD = np.deg2rad(15.0)
 """A revolute part counts as moved when it turned more than this (radians)."""
 MOVED_PRISMATIC_M = 0.05
 """A prismatic part counts as moved when it slid more than this (metres)."""
-
-GRAVITY_MPS2 = 9.81
+PULL_M = 0.3
+"""How far a pull moves the grasped contact (m): the paper's pull, used by the loop, data and benchmarks."""
 
 
 def quat_to_matrix(quat_xyzw) -> np.ndarray:

@@ -79,13 +79,6 @@ def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: 
     return IcpResult(r, t, float(np.sqrt(np.mean(kept**2))), float(np.mean(dist < inlier_m)), it)
 
 
-def best_icp(src: np.ndarray, dst: np.ndarray, **kw) -> IcpResult:
-    """ICP from identity and from the centroid offset; the lower residual wins."""
-    a = icp(src, dst, **kw)
-    b = icp(src, dst, init_t=np.mean(dst, axis=0) - np.mean(src, axis=0), **kw)
-    return a if a.rmse_m <= b.rmse_m else b
-
-
 def motion_starts(src: np.ndarray, contact_before, contact_after, angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0),
                   extra_starts=()) -> list[tuple[np.ndarray, np.ndarray]]:
     """Start motions (R, t) for fitting a pulled part: identity, ``extra_starts``, and rotations about
@@ -106,35 +99,6 @@ def motion_starts(src: np.ndarray, contact_before, contact_after, angles_deg=(0.
 def rotation_angle(r: np.ndarray) -> float:
     """Angle (rad) of a rotation matrix."""
     return float(np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)))
-
-
-def fit_part_motion(src: np.ndarray, dst: np.ndarray, contact_before, contact_after,
-                    anchor_weight: float = 0.1, inlier_m: float = 0.015,
-                    angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0), start_points: int = 600,
-                    extra_starts=(), refine_points: int = 4000, tie_inliers: float = 0.03) -> IcpResult:
-    """Rigid motion of a moving part from its points before (``src``) and after (``dst``) a pull.
-
-    Multi-start ICP anchored at the gripper contact (``contact_before`` ↦ ``contact_after``, both
-    observed by the robot) from :func:`motion_starts`. Each start is run on ``start_points`` evenly
-    spaced source points; among the fits within ``tie_inliers`` of the most inliers, the one that
-    rotates least wins (a flat, symmetric front — a sliding panel — fits as well flipped by 180°; a
-    pull turns a part far less) and is refined on ``refine_points`` of them (evenly spaced; all when
-    fewer). Partial overlap (a drawer's tray appearing after opening) does not bias it the way a
-    centroid start does.
-    """
-    from scipy.spatial import cKDTree
-
-    src = np.asarray(src, dtype=np.float64)
-    tree = cKDTree(np.asarray(dst, dtype=np.float64))
-    anchor = (np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64), anchor_weight)
-    coarse = src[np.linspace(0, len(src) - 1, min(len(src), start_points)).astype(int)]
-    fits = [icp(coarse, dst, r0, t0, iterations=25, inlier_m=inlier_m, anchor=anchor, tree=tree)
-            for r0, t0 in motion_starts(src, contact_before, contact_after, angles_deg, extra_starts)]
-    top = max(f.inlier_ratio for f in fits)
-    best = min((f for f in fits if f.inlier_ratio >= top - tie_inliers), key=lambda f: rotation_angle(f.rotation))
-    fine = src[np.linspace(0, len(src) - 1, min(len(src), refine_points)).astype(int)]
-    return icp(fine, dst, best.rotation, best.translation, iterations=100, inlier_m=inlier_m, anchor=anchor,
-               tree=tree)
 
 
 @dataclass(frozen=True)

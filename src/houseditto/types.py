@@ -283,6 +283,16 @@ class Interaction:
     contact_before: np.ndarray
     contact_after: np.ndarray
 
+    @classmethod
+    def of_arrays(cls, before_xyz, before_rgb, after_xyz, after_rgb, contact_before, contact_after,
+                  eyes: tuple | None = None) -> Interaction:
+        """An interaction from bare arrays: clouds (N, 3) xyz metres and rgb in [0, 1], contacts (3,),
+        ``eyes`` the (before, after) camera positions (V, 3) or None."""
+        eb, ea = (None, None) if eyes is None else (np.asarray(e, np.float64) for e in eyes)
+        before, after = PointCloud(before_xyz, before_rgb), PointCloud(after_xyz, after_rgb)
+        return cls(Observation(before, eb), Observation(after, ea), np.asarray(contact_before, np.float64),
+                   np.asarray(contact_after, np.float64))
+
     @property
     def eyes(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The (before, after) camera positions, or ``None`` when either is unknown."""

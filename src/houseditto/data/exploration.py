@@ -17,11 +17,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from houseditto.conventions import MOVED_PRISMATIC_M, MOVED_REVOLUTE_RAD, closest_point_on_line, unit
+from houseditto.conventions import MOVED_PRISMATIC_M, MOVED_REVOLUTE_RAD, PULL_M, closest_point_on_line, unit
 from houseditto.sim.gripper import FloatingBallGripper, PullConfig, pull_directions
+from houseditto.sim.judge import DIRECTIONS, pull_each_way
 from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object, scan_scene
-
-DIRECTIONS = ("backward", "left", "right")
 
 
 @dataclass(frozen=True)
@@ -40,7 +39,7 @@ class CollectConfig:
     movable_fraction: float = 0.5
     structure_fraction: float = 0.15
     directions: tuple[str, ...] = DIRECTIONS
-    pull_m: float = 0.3
+    pull_m: float = PULL_M
     revolute_deg: float = float(np.rad2deg(MOVED_REVOLUTE_RAD))
     prismatic_m: float = MOVED_PRISMATIC_M
     max_parts: int = 6
@@ -116,14 +115,10 @@ def pull_points(world, gripper, start, points, normals, cfg: CollectConfig) -> d
     part = np.full((t, d), -1, np.int32)
     delta = np.zeros((t, d), np.float32)
     for i in range(t):
-        dirs = pull_directions(normals[i])
-        for k, name in enumerate(cfg.directions):
-            world.restore_state(start)
-            res = gripper.pull(points[i], normals[i], dirs[name], cfg.pull_m)
+        for k, res in enumerate(pull_each_way(world, gripper, start, points[i], normals[i], cfg.directions,
+                                              cfg.pull_m)):
             grasped[i, k] = res.observed.grasped
-            if not res.observed.grasped:
-                break  # no room: the same for every direction
-            moved = _largest_motion(res.truth.joint_deltas, world.joints, cfg)
+            moved = _largest_motion(res.truth.joint_deltas, world.joints, cfg) if res.observed.grasped else None
             if moved is not None:
                 part[i, k], delta[i, k] = moved
     world.restore_state(start)

@@ -3,7 +3,7 @@
 For every scene seed: generate and scan the apartment as ``houseditto run`` does, predict the
 affordance map with ``weights``, take its ``candidates`` best point-NMS hotspots, pull each from the
 scanned state in the paper's three directions (the benchmark's own judge,
-:func:`houseditto.eval.hotspot_precision.judge_hotspots`), and store the outcome with the scan window
+:func:`houseditto.sim.judge.judge_hotspots`), and store the outcome with the scan window
 around the hotspot (:func:`houseditto.pipeline.verifier.crop_hotspot`, thinned to ``store_points``).
 This is what the verifier learns from: where the first look was sure and the pull still failed.
 
@@ -60,7 +60,7 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
 
     from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
-    from houseditto.eval.hotspot_precision import judge_hotspots
+    from houseditto.sim.judge import judge_hotspots
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.pipeline.verifier import hotspot_windows

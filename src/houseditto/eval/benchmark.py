@@ -2,7 +2,7 @@
 
 Per scene (resumable: one JSON per scene under ``OUT/scenes/``):
 
-* **Ours** — the full system (:func:`houseditto.pipeline.explore.explore_hotspots`) on the scan, the
+* **Ours** — the full system (:func:`houseditto.pipeline.loop.explore_hotspots`) on the scan, the
   robot and the estimator wrapped so that every pull's simulator truth and every estimate's inputs
   are recorded (the system itself never sees truth).
 * **Table I** (interaction): precision = fraction of an affordance model's first N NMS hotspots (ours:
@@ -45,22 +45,19 @@ class BenchmarkConfig:
 
 
 class RecordingRobot:
-    """A :class:`~houseditto.pipeline.robot.SimRobot` that records, per tried hotspot (an *episode*,
+    """A :class:`~houseditto.sim.robot.SimRobot` that records, per tried hotspot (an *episode*,
     ended by :meth:`reset`), every pull's joint truth and every observation; and an ``estimate``
     hook for the estimator, so each estimate is stored with the clouds (and truth) it came from."""
 
     def __init__(self, robot):
         self.robot, self.episodes = robot, [self._episode()]
-        self._clouds: list = []
 
     @staticmethod
     def _episode() -> dict:
         return {"pulls": [], "estimates": []}
 
     def observe(self, centre, normal):
-        cloud = self.robot.observe(centre, normal)
-        self._clouds = [*self._clouds[-1:], cloud]
-        return cloud
+        return self.robot.observe(centre, normal)
 
     def pull(self, point, normal, direction, distance_m):
         q0 = self.robot.world.joint_positions()
@@ -76,11 +73,11 @@ class RecordingRobot:
         robot = self
 
         class _Recording:
-            def estimate(self, *args, **kwargs):
-                est = estimator.estimate(*args, **kwargs)
+            def estimate(self, interaction, centre):
+                est = estimator.estimate(interaction, centre)
                 ep = robot.episodes[-1]
-                ep["estimates"].append({"args": args, "kwargs": kwargs, "clouds": tuple(robot._clouds),
-                                        "estimate": est, "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
+                ep["estimates"].append({"interaction": interaction, "centre": centre, "estimate": est,
+                                        "pull": ep["pulls"][-1], "pulls_so_far": len(ep["pulls"])})
                 return est
 
         return _Recording()
@@ -123,24 +120,24 @@ def hotspot_pulls(robot, hotspots, cfg: BenchmarkConfig, n_tries: int) -> dict:
     """Tried hotspots, hits and per-joint openings of the first ``n_tries`` ``hotspots``, each pulled
     from the scanned state in the three directions (no skipping, no refinement): the affordance
     model's hotspot precision, comparable between models."""
-    from houseditto.sim.gripper import pull_directions
+    from houseditto.sim.judge import pull_each_way
 
     joints, ex = robot.world.joints, cfg.system.explore
     best, hits = np.zeros(len(joints)), 0
     robot.reset()
     q_scan = robot.world.joint_positions()
+
+    def moved(_res) -> bool:
+        """Whether the pull just made moved a part past the thresholds; every opening is kept."""
+        nonlocal best
+        opened = np.abs(robot.world.joint_positions() - q_scan)
+        best = np.maximum(best, opened)
+        return bool((opened > _thresholds(joints)).any())
+
     for h in hotspots[:n_tries]:
-        dirs = pull_directions(h.normal)
-        for name in ex.directions:
-            robot.reset()
-            obs = robot.pull(h.point, h.normal, dirs[name], ex.pull_m)
-            delta = robot.world.joint_positions() - q_scan
-            best = np.maximum(best, np.abs(delta))
-            if not obs.grasped:
-                break
-            if (np.abs(delta) > _thresholds(joints)).any():
-                hits += 1
-                break
+        pulls = pull_each_way(robot.world, robot.gripper, robot.scanned_state, h.point, h.normal, ex.directions,
+                              ex.pull_m, stop_when=moved)
+        hits += pulls[-1].observed.grasped and moved(pulls[-1])
     robot.reset()
     return {"tried": min(n_tries, len(hotspots)), "hits": hits, "opening": best.tolist()}
 
@@ -149,11 +146,11 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     """Everything the tables need from one scene (see module docstring)."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.eval.scene_match import evaluate_scene as match_scene
-    from houseditto.pipeline.aggregate import geometric_only
+    from houseditto.pipeline.aggregate import GeometryConfig, geometric_only
     from houseditto.pipeline.articulation import ArticulationEstimator
-    from houseditto.pipeline.explore import explore_hotspots
-    from houseditto.pipeline.robot import SimRobot
+    from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.system import load_estimator, load_verifier
+    from houseditto.sim.robot import SimRobot
     from houseditto.train.articulation import load_articulation_model
 
     s = cfg.system
@@ -180,9 +177,9 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         n = max(log.tried, 1)
         annotation = hotspot_pulls(sim, model_hotspots(scan, cfg.annotation_weights, cfg), cfg, n)
         own = hotspot_pulls(sim, hotspots, cfg, n)
-        methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
-                   "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
-                                                              s.n_points)}
+        methods = {name: ArticulationEstimator(load_articulation_model(path), s.n_points, GeometryConfig(), s.seed)
+                   for name, path in (("ScrewNet-style", cfg.screwnet_weights),
+                                      ("ours w/o heatmaps", cfg.no_heatmap_weights))}
         rows: dict[str, list] = {k: [] for k in (*methods, "ours w/o refinement", "classical geometric fit",
                                                  "ours, every round")}
         for e in episodes:
@@ -190,18 +187,18 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
                 truth = _truth_of(rec, joints)
                 if truth is None:
                     continue
-                before, after = rec["clouds"]
+                seen = rec["interaction"]
+                before, after = seen.before.cloud, seen.after.cloud
                 scored = score_interaction(rec["estimate"], truth, before, after)
                 rows["ours, every round"].append(scored)
                 if k > 0:
                     continue
                 rows["ours w/o refinement"].append(scored)
                 for name, m in methods.items():
-                    rows[name].append(score_interaction(m.estimate(*rec["args"], **rec["kwargs"]), truth, before,
-                                                        after))
-                b_xyz, _, a_xyz, _, c0, c1, _ = rec["args"]
+                    rows[name].append(score_interaction(m.estimate(seen, rec["centre"]), truth, before, after))
                 rows["classical geometric fit"].append(score_interaction(
-                    geometric_only(b_xyz, a_xyz, c0, c1, eyes=rec["kwargs"].get("eyes")), truth, before, after))
+                    geometric_only(before.xyz, after.xyz, seen.contact_before, seen.contact_after, eyes=seen.eyes),
+                    truth, before, after))
         match = match_scene(parts, scan.xyz, scan.truth)
     return {"scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],

@@ -17,23 +17,16 @@ interactions of the same part merge.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from houseditto.errors import InputFileError
-from houseditto.types import PointCloud
+from houseditto.pipeline.loop.config import ExploreConfig
+from houseditto.pipeline.scene_model import DiscoveredPart
+from houseditto.types import Interaction, Observation
 
 RECORDED_FORMAT_VERSION = 1
-
-
-@dataclass
-class RecordedInteraction:
-    before: PointCloud
-    after: PointCloud
-    contact_before: np.ndarray
-    contact_after: np.ndarray
 
 
 def _point(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray:
@@ -64,7 +57,7 @@ def _eyes(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray | None
     return to_z_up(v, up)
 
 
-def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
+def load_interactions(folder: str | Path) -> list[Interaction]:
     """Read ``folder/interactions.json`` and the clouds it names; problems raise :class:`InputFileError`."""
     from houseditto.io_utils import read_json_document
     from houseditto.scan_io import read_cloud_file
@@ -80,47 +73,27 @@ def load_interactions(folder: str | Path) -> list[RecordedInteraction]:
         raise InputFileError(path, "'interactions' must be a non-empty list")
     out = []
     for i, rec in enumerate(recs):
-        clouds = []
+        seen = []
         for key in ("before", "after"):
             if key not in rec:
                 raise InputFileError(path, f"interaction {i}: missing {key!r}")
-            clouds.append(read_cloud_file(path.parent / rec[key], up))
-            eyes = _eyes(path, i, rec, f"eyes_{key}", up)
-            if eyes is not None:
-                clouds[-1].meta["camera_eyes"] = eyes.tolist()
-        out.append(RecordedInteraction(*clouds, _point(path, i, rec, "contact_before", up),
-                                       _point(path, i, rec, "contact_after", up)))
+            cloud = read_cloud_file(path.parent / rec[key], up)
+            seen.append(Observation(cloud, _eyes(path, i, rec, f"eyes_{key}", up)))
+        out.append(Interaction(*seen, _point(path, i, rec, "contact_before", up),
+                               _point(path, i, rec, "contact_after", up)))
     return out
 
 
-def estimate_recorded(interactions: list[RecordedInteraction], estimator, merge_overlap: float = 0.3):
-    """One :class:`DiscoveredPart` per moved part (interactions of one part merged)."""
-    from houseditto.conventions import REVOLUTE, closest_point_on_line, unit
-    from houseditto.pipeline.articulation import camera_eyes
-    from houseditto.pipeline.explore import (
-        ExploreConfig,
-        consolidate,
-        interaction_record,
-        mobile_segment,
-        orient_opening,
-    )
-    from houseditto.pipeline.scene_model import DiscoveredPart
+def estimate_recorded(interactions: list[Interaction], estimator, cfg: ExploreConfig) -> list[DiscoveredPart]:
+    """One :class:`DiscoveredPart` per moved part: each interaction estimated like a robot's first
+    round (grasped at its contact, pulled along the contact's motion), interactions of one part merged
+    (:func:`~houseditto.pipeline.loop.partbook.consolidate` with ``cfg``'s merge rules)."""
+    from houseditto.conventions import unit
+    from houseditto.pipeline.loop import consolidate, estimate_round, part_from_rounds
 
-    cfg = ExploreConfig(merge_overlap=merge_overlap)
-    parts: list[DiscoveredPart] = []
+    parts = []
     for rec in interactions:
-        b, a = rec.before, rec.after
-        est = orient_opening(estimator.estimate(b.xyz, b.rgb, a.xyz, a.rgb, rec.contact_before, rec.contact_after,
-                                                rec.contact_before, eyes=camera_eyes(b, a)),
-                             rec.contact_before, rec.contact_after)
-        seg = mobile_segment(est, b.xyz, rec.contact_before)
-        opened = a.xyz[est.mobile_after] if est.mobile_after.any() else seg
-        centre = seg.mean(axis=0).astype(np.float64)
-        pivot = closest_point_on_line(centre, est.pivot, est.axis) if est.joint_type == REVOLUTE else centre
         direction = unit(rec.contact_after - rec.contact_before + 1e-12)
-        part = DiscoveredPart(len(parts), est.joint_type, unit(est.axis), pivot, (0.0, float(est.state)),
-                              seg.astype(np.float32), opened.astype(np.float32), float(est.state), est.source,
-                              interactions=[interaction_record(est, rec.contact_before, np.zeros(3), direction,
-                                                                rec.contact_before, rec.contact_after)])
-        parts.append(part)
+        first = estimate_round(estimator, rec, rec.contact_before, np.zeros(3), direction)
+        parts.append(part_from_rounds([first], len(parts), cfg))
     return consolidate(parts, cfg)[0]

@@ -2,7 +2,7 @@
 
 Simulated scene (:func:`run_scene`): scan → affordance map → hotspots (checked by the verifier's
 second look, :mod:`houseditto.pipeline.verifier`) → interaction loop with
-refinement (:mod:`houseditto.pipeline.explore`) → scene model (parts grouped into objects) →
+refinement (:mod:`houseditto.pipeline.loop`) → scene model (parts grouped into objects) →
 ``articulation.json`` + ``segments.npz`` + ``static.npz``, ``scene.urdf`` + ``static.obj``,
 ``viewer.html``, ``hotspots.json`` / ``hotspots.html``, ``report.md`` and ``summary.json`` in the output
 folder. Ground truth (a simulated scene's joints) is only read after the run, to score it.
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.pipeline.affordance_map import BlockConfig
-from houseditto.pipeline.explore import ExploreConfig
+from houseditto.pipeline.loop import ExploreConfig
 from houseditto.pipeline.verifier import VerifyConfig
 from houseditto.sim.sensing import ObserveConfig, ScanConfig
 from houseditto.train.checkpoint import WEIGHTS_DIR
@@ -94,11 +94,11 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     """Run the system on a simulated scene (``None``: the default scene); returns the summary dict."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.explore import explore_hotspots
     from houseditto.pipeline.hotspots import save_hotspots
-    from houseditto.pipeline.robot import SimRobot
+    from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.scene_model import SceneModel, group_objects
     from houseditto.sim.camera import SensorNoise
+    from houseditto.sim.robot import SimRobot
     from houseditto.train.affordance import load_affordance_model
     from houseditto.viz.scene_views import write_affordance_viewer
 
@@ -152,7 +152,7 @@ def run_recorded(scan_path: str | Path, interactions_dir: str | Path, out_dir: s
     scan = load_scan(scan_path, up)
     interactions = load_interactions(interactions_dir)
     _stage(progress, f"{len(interactions)} recorded interactions on {len(scan):,} scan points")
-    parts = estimate_recorded(interactions, load_estimator(cfg))
+    parts = estimate_recorded(interactions, load_estimator(cfg), cfg.explore)
     group_objects(parts)
     keep = static_points(scan, parts, cfg.static_margin_m)
     model = SceneModel(parts, scan.xyz[keep], scan.rgb[keep], str(scan_path),

@@ -88,8 +88,10 @@ class PyBulletWorld:
     def _joint_spec(self, object_index, obj, body, j, info) -> JointSpec:
         pb, cid = self.pb, self.cid
         ls = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
-        frame_pos, frame_rot = np.asarray(ls[4]), quat_to_matrix(ls[5])
-        axis = frame_rot @ np.asarray(info[13], dtype=np.float64)
+        # PyBullet gives the joint axis in the child's inertial (centre-of-mass) frame, ls[1]; the joint
+        # origin is the URDF link frame's, ls[4]: they differ when a URDF rotates its inertial origin
+        frame_pos, inertial_rot = np.asarray(ls[4]), quat_to_matrix(ls[1])
+        axis = inertial_rot @ np.asarray(info[13], dtype=np.float64)
         if np.linalg.norm(axis) < 1e-9:
             raise InputFileError(obj.urdf, f"joint {info[1].decode()!r} has a zero axis")
         axis /= np.linalg.norm(axis)

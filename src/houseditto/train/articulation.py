@@ -40,19 +40,20 @@ def validate(model, dataset, n: int) -> dict:
     """Summary of the network alone over the first ``n`` samples of ``dataset`` (keys ``net_*``)."""
     from houseditto.eval.metrics import joint_errors, summarise
     from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.types import Interaction
 
     est_net = ArticulationEstimator(model, dataset.n_points, geometry=None)
     rows_net = []
     for i in range(min(n, len(dataset))):
         s = dataset[i]
         b, a = s["before"].numpy(), s["after"].numpy()
-        args = (b[:, :3], b[:, 3:], a[:, :3], a[:, 3:], s["contact_before"].numpy(), s["contact_after"].numpy(),
-                np.zeros(3))
+        interaction = Interaction.of_arrays(b[:, :3], b[:, 3:], a[:, :3], a[:, 3:], s["contact_before"].numpy(),
+                                            s["contact_after"].numpy())
         truth = ("revolute" if int(s["joint_type"]) == 1 else "prismatic", s["axis"].numpy(), s["pivot"].numpy(),
                  float(s["state"]), b[s["before_mobile"].numpy() > 0.5, :3].mean(axis=0)
                  if s["before_mobile"].sum() > 0 else np.zeros(3),
                  s["before_mobile"].numpy() > 0.5, s["after_mobile"].numpy() > 0.5)
-        rows_net.append(joint_errors(est_net.estimate(*args), *truth))
+        rows_net.append(joint_errors(est_net.estimate(interaction, np.zeros(3)), *truth))
     return {f"net_{k}": v for k, v in summarise(rows_net).items()}
 
 

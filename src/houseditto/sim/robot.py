@@ -1,4 +1,4 @@
-"""What the interactive system may do to a scene, and nothing more: scan, look, pull, reset.
+"""A robot in a simulated scene: the :class:`~houseditto.types.Robot` protocol over PyBullet.
 
 :class:`SimRobot` wraps a simulated scene (:class:`~houseditto.sim.world.PyBulletWorld`, the
 floating-ball gripper and the cameras). The pipeline only reads what a robot observes — clouds
@@ -18,7 +18,10 @@ import numpy as np
 from houseditto.sim.camera import SensorNoise
 from houseditto.sim.gripper import FloatingBallGripper, PullConfig
 from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object, scan_scene
-from houseditto.types import PointCloud, PullObservation, ScenePointCloud
+from houseditto.types import Observation, PullObservation, ScenePointCloud
+
+SEED_RANGE = 1 << 31
+"""Noise seeds are drawn from [0, SEED_RANGE)."""
 
 
 class SimRobot:
@@ -31,26 +34,28 @@ class SimRobot:
         self.world = PyBulletWorld(scene)
         self.scan_cfg, self.observe_cfg, self.noise = scan, observe, noise
         self.gripper = FloatingBallGripper(self.world, pull or PullConfig())
-        self._start = self.world.save_state()
+        self.scanned_state = self.world.save_state()
+        """The saved state the scene was scanned in (:meth:`reset` returns to it)."""
         self._rng = np.random.default_rng(seed)
 
     def scan(self, progress: bool = False) -> ScenePointCloud:
-        return scan_scene(self.world, self.scan_cfg, self.noise, seed=int(self._rng.integers(1 << 31)),
-                          progress=progress)
+        return scan_scene(self.world, self.scan_cfg, self.noise, seed=self._next_seed(), progress=progress)
 
-    def observe(self, centre, normal) -> PointCloud:
-        """Fused partial cloud around ``centre`` (3,) m seen from the side ``normal`` points to;
-        ``meta['camera_eyes']`` lists the (V, 3) camera positions (for orienting normals)."""
-        obs = observe_object(self.world, centre, normal, self.observe_cfg, self.noise,
-                             seed=int(self._rng.integers(1 << 31)))
-        obs.cloud.meta["camera_eyes"] = obs.camera_eyes.tolist()
-        return obs.cloud
+    def _next_seed(self) -> int:
+        """A fresh sensor-noise seed from the robot's generator (31 bits: PyBullet and NumPy take it)."""
+        return int(self._rng.integers(SEED_RANGE))
+
+    def observe(self, centre, normal) -> Observation:
+        """Fused partial cloud around ``centre`` (3,) m seen from the side ``normal`` points to, and the
+        (V, 3) positions of the cameras it was fused from."""
+        obs = observe_object(self.world, centre, normal, self.observe_cfg, self.noise, seed=self._next_seed())
+        return Observation(obs.cloud, np.asarray(obs.camera_eyes, np.float64))
 
     def pull(self, point, normal, direction, distance_m: float) -> PullObservation:
         return self.gripper.pull(point, normal, direction, distance_m).observed
 
     def reset(self) -> None:
-        self.world.restore_state(self._start)
+        self.world.restore_state(self.scanned_state)
 
     def close(self) -> None:
         self.world.close()

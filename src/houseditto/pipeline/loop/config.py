@@ -1,0 +1,78 @@
+"""The interaction loop's settings: every threshold it uses, with its unit and why it has its value."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from houseditto.pipeline.hotspots import NMSConfig
+
+
+@dataclass(frozen=True)
+class ExploreConfig:
+    """Interaction settings (metres, degrees, counts)."""
+
+    nms: NMSConfig = field(default_factory=lambda: NMSConfig(max_hotspots=1000))
+    """Point NMS of the hotspots the loop may try (it looks at up to 1000: the queue, not the map, decides)."""
+    directions: tuple[str, ...] = ("backward", "left", "right")
+    """Pull directions tried at a hotspot, in order, relative to its surface normal (the paper's three)."""
+    pull_m: float = 0.3
+    """How far the gripper's contact is pulled at a hotspot (m)."""
+    moved_m: float = 0.05
+    """A pull moved something when the contact travelled at least this far (m)."""
+    changed_m: float = 0.02
+    """A point changed when the other cloud has no point within this distance (m); also the distance
+    within which two parts' segments overlap."""
+    changed_points: int = 30
+    """A pull succeeded when at least this many points changed between the before and after clouds."""
+    skip_near_part_m: float = 0.04
+    """A hotspot within this distance of a found part's segment is skipped (m)."""
+    merge_overlap: float = 0.3
+    """Fraction of a new part's segment lying on a found part (within ``changed_m``) that makes them one."""
+    merge_overlap_same_joint: float = 0.1
+    """The lower overlap that suffices when both parts turn about the same revolute joint (a tall door
+    seen in two crops) or either joint never passed a geometric fit."""
+    same_joint_deg: float = 3.0
+    """Two joints are the same when their axes lie within this angle (degrees) ..."""
+    same_joint_m: float = 0.02
+    """... and, revolute, their axis lines pass within this distance of each other at the part (m)."""
+    merge_voxel_m: float = 0.01
+    """Merged segments are thinned on a grid of this cell size (m)."""
+    refine_rounds: int = 3
+    """Refinement rounds after the first successful pull (the paper's re-grasp and pull again)."""
+    refine_pull_m: float = 0.2
+    """How far a refinement pull moves the contact (m)."""
+    converge_deg: float = 1.0
+    """Refinement stops when the axis changed by less than this between rounds (degrees) ..."""
+    converge_m: float = 0.01
+    """... and, revolute, the axis point nearest the part moved less than this (m)."""
+    limit_m: float = 0.02
+    """A refinement pull whose contact moves less than this means the part is at its limit (m)."""
+    stall_fraction: float = 0.5
+    """A refinement pull that stalled before this fraction of ``refine_pull_m`` also means a limit."""
+    min_mobile_points: int = 10
+    """An estimate calling fewer points mobile gives no refinement grasp and no segment of its own."""
+    consistent_m: float = 0.015
+    """A refinement grasp prefers mobile points the estimated motion maps back onto a mobile point of
+    the before cloud within this distance (m): interior surfaces revealed by the opening are not the part."""
+    grasp_reach_fraction: float = 0.85
+    """A door is re-grasped this fraction of the part's reach out from the estimated hinge (a front, not its edge)."""
+    grasp_reach_percentile: float = 98.0
+    """The part's reach from the hinge: this percentile of its mobile points' distances (robust to strays)."""
+    grasp_height_weight: float = 0.5
+    """Weight of the distance along the axis from the part's middle in choosing a door's grasp (prefers mid-height)."""
+    fallback_segment_m: float = 0.05
+    """Without enough mobile points, the segment is the points within this distance of the contact (m)."""
+    consensus_agree_deg: float = 5.0
+    """Rounds whose axis lies within this angle of the medoid axis are averaged into the part's joint (degrees)."""
+    consensus_tie_decimals: int = 6
+    """Medoid costs (rad) equal to this many decimals tie; the later round then decides."""
+    max_hotspots_tried: int = 0
+    """Stop after this many attempted hotspots (0: no limit)."""
+    patience: int = 150
+    """Stop after this many attempted hotspots in a row found no new part (0: never)."""
+    defer_near_failure_m: float = 0.25
+    """A hotspot within this distance of one whose pulls moved nothing, facing the same way, is tried last (m)."""
+    defer_normal_deg: float = 30.0
+    """Facing the same way: normals within this angle (degrees)."""
+    spread_cell_m: float = 1.0
+    """Floor cell size of the spread order (0: best score first over the whole scene)."""

@@ -1,0 +1,97 @@
+"""The parts found so far: is a place already on one, is a new part one already found, merging.
+
+A new part is a found one when its segment overlaps the found part's (points within ``changed_m``)
+by ≥ ``merge_overlap``, or by ≥ ``merge_overlap_same_joint`` with the same revolute joint (a tall
+door seen in two crops) or when either joint never passed a geometric fit (a poor first look at a
+part explored well later). Stacked doors on one hinge line share only their edge rows, ~2% of a
+segment; stacked drawers, all on parallel axes, share up to ~20% of a front's: two fitted prismatic
+parts need ``merge_overlap``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, axis_position_error_at_part
+from houseditto.pipeline.loop.config import ExploreConfig
+from houseditto.pipeline.scene_model import DiscoveredPart, near_segments
+from houseditto.types import JointSource
+
+
+def same_joint(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bool:
+    """Same joint type and axis line (within ``same_joint_deg``; revolute: within ``same_joint_m`` at ``a``)."""
+    if a.joint_type != b.joint_type or np.rad2deg(axis_angle_error(a.axis, b.axis)) > cfg.same_joint_deg:
+        return False
+    return a.joint_type == PRISMATIC or axis_position_error_at_part(a.centre, a.pivot, a.axis, b.pivot,
+                                                                    b.axis) <= cfg.same_joint_m
+
+
+def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
+    """Index of the found part that ``part`` is (module docstring), or None."""
+    best, best_overlap = None, 0.0
+    for i, other in enumerate(parts):
+        overlap = float(near_segments(part.segment_xyz, [other], cfg.changed_m).mean())
+        door = part.joint_type == REVOLUTE and same_joint(part, other, cfg)
+        unfitted = part.source != JointSource.GEOMETRY or other.source != JointSource.GEOMETRY
+        enough = cfg.merge_overlap_same_joint if door or unfitted else cfg.merge_overlap
+        if overlap >= enough and overlap > best_overlap:
+            best, best_overlap = i, overlap
+    return best
+
+
+def merge_parts(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> DiscoveredPart:
+    """One part from two explorations of it: the better-supported joint (accepted geometric fit,
+    then more rounds), the union of the segments (on a ``merge_voxel_m`` grid), the wider observed range."""
+    from houseditto.sim.camera import voxel_downsample
+    from houseditto.types import PointCloud
+
+    support = [(p.source == JointSource.GEOMETRY, p.rounds) for p in (a, b)]
+    keep = a if support[0] >= support[1] else b
+    both = np.concatenate([a.segment_xyz, b.segment_xyz])
+    seg = voxel_downsample(PointCloud(both, np.zeros_like(both)), cfg.merge_voxel_m).xyz
+    lo, hi = min(a.range[0], b.range[0]), max(a.range[1], b.range[1])
+    return replace(keep, id=a.id, segment_xyz=seg, range=(lo, hi), at_limit=a.at_limit or b.at_limit,
+                   interactions=a.interactions + b.interactions)
+
+
+def consolidate(parts: list[DiscoveredPart], cfg: ExploreConfig) -> tuple[list[DiscoveredPart], int]:
+    """Merge until no two parts are one (a merge grows a segment, which can make it overlap a part
+    found earlier); parts renumbered in order. Returns (parts, merges done)."""
+    parts, merges = list(parts), 0
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(parts) - 1, 0, -1):
+            j = find_same_part(parts[i], parts[:i], cfg)
+            if j is not None:
+                parts[j] = merge_parts(parts[j], parts.pop(i), cfg)
+                merges, changed = merges + 1, True
+                break
+    return [replace(p, id=k) for k, p in enumerate(parts)], merges
+
+
+class PartBook:
+    """The parts found so far, in the order found (module docstring)."""
+
+    def __init__(self, cfg: ExploreConfig):
+        self.cfg = cfg
+        self.parts: list[DiscoveredPart] = []
+
+    def covers(self, point: np.ndarray) -> bool:
+        """Whether ``point`` (3,) lies within ``skip_near_part_m`` of a found part's segment."""
+        return bool(self.parts) and bool(near_segments(point[None], self.parts, self.cfg.skip_near_part_m)[0])
+
+    def add(self, part: DiscoveredPart) -> bool:
+        """File ``part``: merged into the found part it is (False) or added as a new one (True)."""
+        match = find_same_part(part, self.parts, self.cfg)
+        if match is None:
+            self.parts.append(part)
+            return True
+        self.parts[match] = merge_parts(self.parts[match], part, self.cfg)
+        return False
+
+    def consolidated(self) -> tuple[list[DiscoveredPart], int]:
+        """The final parts (no two of them one, renumbered) and the merges that took."""
+        return consolidate(self.parts, self.cfg)

@@ -1,0 +1,100 @@
+"""From the rounds of interaction with one part to the part: its joint, segment and observed range.
+
+Used alike by the robot's loop (a first pull and its refinement rounds) and by recorded input (one
+round per recorded interaction). The part's joint comes from the rounds whose geometric fit was
+accepted: those whose axis agrees (≤ ``consensus_agree_deg``) with the medoid axis are averaged —
+one bad round among three does not decide, and of two that disagree the later one does; without an
+accepted fit, the last round's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, closest_point_on_line, unit
+from houseditto.pipeline.loop.config import ExploreConfig
+from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord
+from houseditto.types import Interaction, JointEstimate, JointSource
+
+
+@dataclass(frozen=True)
+class Round:
+    """One interaction with a part and its joint estimate (oriented so that the motion is opening)."""
+
+    estimate: JointEstimate
+    interaction: Interaction
+    record: InteractionRecord
+
+
+def orient_opening(est: JointEstimate, contact_before, contact_after) -> JointEstimate:
+    """Flip the axis so that the observed contact motion is a positive state (opening)."""
+    c0, c1 = np.asarray(contact_before, np.float64), np.asarray(contact_after, np.float64)
+    motion = c1 - c0
+    if est.joint_type == PRISMATIC:
+        sign = np.sign(np.dot(est.axis, motion) + 1e-12)
+    else:
+        sign = np.sign(np.dot(np.cross(est.axis, c0 - est.pivot), motion) + 1e-12)
+    return replace(est, axis=est.axis * sign, state=abs(est.state))
+
+
+def estimate_round(estimator, interaction: Interaction, point, normal, direction) -> Round:
+    """Estimate the joint of ``interaction`` (grasped at ``point`` (3,) on a surface facing ``normal``,
+    pulled along ``direction``) and record it."""
+    i = interaction
+    est = orient_opening(estimator.estimate(i, point), i.contact_before, i.contact_after)
+    record = InteractionRecord(np.asarray(point, np.float64), np.asarray(normal, np.float64), np.asarray(direction),
+                               np.asarray(i.contact_before, np.float64), np.asarray(i.contact_after, np.float64),
+                               float(est.state), est.joint_type, est.axis, est.pivot, est.source)
+    return Round(est, interaction, record)
+
+
+def mobile_segment(est: JointEstimate, xyz: np.ndarray, contact, cfg: ExploreConfig,
+                   mask: np.ndarray | None = None) -> np.ndarray:
+    """The points of ``xyz`` an estimate calls mobile (``mask``, default ``est.mobile_before``); with
+    fewer than ``min_mobile_points``, those within ``fallback_segment_m`` of the contact."""
+    mask = est.mobile_before if mask is None else mask
+    if mask.sum() >= cfg.min_mobile_points:
+        return xyz[mask]
+    return xyz[np.linalg.norm(xyz - np.asarray(contact), axis=1) < cfg.fallback_segment_m]
+
+
+def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig) -> JointEstimate:
+    """One joint from several rounds: those whose axis lies within ``consensus_agree_deg`` of the
+    medoid axis (closest to all others; on a tie the later round) are averaged: axis = mean of the
+    sign-aligned axes, pivot = mean of their axis points nearest ``centre``. (Weighting by the motion
+    seen was worse: the largest pulls swing the part out of the cameras' view and tilt most often.)
+    Type and the other fields come from the largest-motion round."""
+    cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
+    # two rounds that disagree tie on cost: the later one decides (it started from a part already
+    # open and grasped where the estimate said; the first, largest pulls tilt most often)
+    medoid = min(zip(cost, range(len(estimates)), estimates),
+                 key=lambda c: (round(c[0], cfg.consensus_tie_decimals), -c[1]))[2]
+    agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= cfg.consensus_agree_deg]
+    best = max(agree, key=lambda e: e.state)
+    w = np.ones(len(agree))
+    axes = np.array([e.axis * np.sign(np.dot(e.axis, best.axis) + 1e-12) for e in agree])
+    pivots = np.array([closest_point_on_line(centre, e.pivot, e.axis) for e in agree])
+    return replace(best, axis=unit(w @ axes), pivot=(w @ pivots) / w.sum())
+
+
+def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig, at_limit: bool = False) -> DiscoveredPart:
+    """The part the ``rounds`` (first one first) moved: its segment is what the first estimate calls
+    mobile in the first before cloud, its joint the consensus of the accepted fits (module
+    docstring), its range every round's motion expressed along the final axis, and its opened points
+    what the last estimate calls mobile in the last after cloud."""
+    first = rounds[0]
+    segment = mobile_segment(first.estimate, first.interaction.before.cloud.xyz, first.interaction.contact_before, cfg)
+    centre = segment.mean(axis=0).astype(np.float64)
+    fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY]
+    final = consensus_round(fitted, centre, cfg) if fitted else rounds[-1].estimate
+    total = sum(r.estimate.state * np.sign(np.dot(r.estimate.axis, final.axis) + 1e-12) for r in rounds)
+    pivot = closest_point_on_line(centre, final.pivot, final.axis) if final.joint_type == REVOLUTE else centre
+    lo, hi = sorted((0.0, float(total)))
+    last = rounds[-1]
+    mobile_after = last.estimate.mobile_after
+    opened = last.interaction.after.cloud.xyz[mobile_after] if mobile_after.any() else segment
+    return DiscoveredPart(part_id, final.joint_type, unit(final.axis), pivot, (lo, hi), segment.astype(np.float32),
+                          opened.astype(np.float32), float(total), final.source, at_limit, len(rounds),
+                          interactions=[r.record for r in rounds])
