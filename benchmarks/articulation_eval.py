@@ -31,8 +31,8 @@ from houseditto.assets.scene_spec import load_scene
 from houseditto.data.exploration import CollectConfig, interaction_sample, refinement_sample
 from houseditto.eval.metrics import joint_errors, summarise
 from houseditto.io_utils import atomic_write_json
-from houseditto.pipeline.aggregate import geometric_only
 from houseditto.pipeline.articulation import ArticulationEstimator
+from houseditto.pipeline.geometric import geometric_only
 from houseditto.sim.gripper import FloatingBallGripper
 from houseditto.sim.oracle import opening_grasps, part_front_normal
 from houseditto.sim.sensing import observe_object

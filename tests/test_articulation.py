@@ -10,12 +10,13 @@ from houseditto.assets.scene_spec import load_scene
 from houseditto.conventions import axis_angle_error, axis_position_error_at_part
 from houseditto.eval.metrics import iou, joint_errors
 from houseditto.models.articulation import VARIANTS, ArticulationNet, ArticulationNetConfig, articulation_loss
-from houseditto.pipeline.aggregate import consensus, geometric_only, refine_with_geometry
+from houseditto.pipeline.consensus import consensus
+from houseditto.pipeline.geometric import GeometryConfig, geometric_only, refine_with_geometry
 from houseditto.sim.gripper import FloatingBallGripper
 from houseditto.sim.oracle import opening_grasps, part_front_normal
 from houseditto.sim.sensing import observe_object
 from houseditto.sim.world import PyBulletWorld
-from houseditto.types import JointEstimate
+from houseditto.types import JointEstimate, JointSource
 
 SMALL = dict(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
              fp_widths=((32,), (32,)), attention_heads=2, head_width=16)
@@ -90,7 +91,7 @@ def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
                          0.3, mb, ma, "network", 0.9)
     b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
     est = refine_with_geometry(poor, b, a, res.observed.contact_before, res.observed.contact_after)
-    assert est.source == "geometry"
+    assert est.source == JointSource.GEOMETRY
     err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
                        joint.part_centre, mb, ma)
     assert err["axis_deg"] < 1.0 and err["pos_part_m"] < 0.02 and err["state_err"] < 1.0
@@ -99,8 +100,6 @@ def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
 def test_an_unaccepted_fit_replaces_a_network_motion_that_explains_less(pulled_door):
     """With acceptance out of reach, the fit still wins against a wrong network motion (marked
     unaccepted), and loses to a network motion that explains the change as well as it does."""
-    from houseditto.pipeline.aggregate import UNACCEPTED_FIT, GeometryConfig
-
     joint, before, after, res = pulled_door
     mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
     b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
@@ -111,11 +110,11 @@ def test_an_unaccepted_fit_replaces_a_network_motion_that_explains_less(pulled_d
     right = JointEstimate("revolute", joint.axis * np.sign(delta), joint.pivot, abs(delta), mb, ma, "network", 0.9)
     c0, c1 = res.observed.contact_before, res.observed.contact_after
     fitted = refine_with_geometry(poor, b, a, c0, c1, strict)
-    assert fitted.source == UNACCEPTED_FIT
+    assert fitted.source == JointSource.UNACCEPTED_FIT
     err = joint_errors(fitted, joint.joint_type, joint.axis, joint.pivot, delta, joint.part_centre, mb, ma)
     assert err["axis_deg"] < 1.0 and err["pos_part_m"] < 0.02
     kept = refine_with_geometry(right, b, a, c0, c1, strict)
-    assert kept.source == "network" and np.allclose(kept.axis, right.axis)
+    assert kept.source == JointSource.NETWORK and np.allclose(kept.axis, right.axis)
 
 
 def test_classical_baseline_segments_and_fits_without_a_network(pulled_door):

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houseditto.pipeline.aggregate import GeometryConfig, footprint_masks
-from houseditto.pipeline.visibility import SeenSpace
+from houseditto.pipeline.geometric import GeometryConfig, SeenSpace, footprint_masks
 
 
 def _wall(x: float = 1.0, half: float = 0.5, step: float = 0.01) -> np.ndarray:
@@ -16,7 +15,7 @@ def _wall(x: float = 1.0, half: float = 0.5, step: float = 0.01) -> np.ndarray:
 
 
 def test_a_place_in_front_of_a_seen_wall_is_empty_and_one_behind_it_is_not():
-    seen = SeenSpace(_wall(), np.zeros((1, 3)), bin_rad=0.012, tol_m=0.03)
+    seen = SeenSpace(_wall(), np.zeros((1, 3)), GeometryConfig(seen_bin_rad=0.012, seen_tol_m=0.03))
     pts = np.array([[0.5, 0.0, 0.0],   # between the eye and the wall: seen empty
                     [0.5, 0.2, -0.1],  # likewise, off the look axis
                     [0.98, 0.0, 0.0],  # on the wall within the tolerance: not empty
@@ -29,13 +28,14 @@ def test_a_place_in_front_of_a_seen_wall_is_empty_and_one_behind_it_is_not():
 def test_one_missing_point_does_not_open_a_hole_but_any_eye_that_sees_past_counts():
     wall = _wall()
     hole = np.linalg.norm(wall[:, 1:], axis=1) < 1e-9
-    gap = SeenSpace(wall[~hole], np.zeros((1, 3)))
+    cfg = GeometryConfig()
+    gap = SeenSpace(wall[~hole], np.zeros((1, 3)), cfg)
     assert gap.seen_empty(np.array([[0.5, 0.0, 0.0]])).all()  # the voxel gap is filled from its neighbours
     # a blocker hides the place from the first eye; a second eye beside it sees past
     blocker = _wall(0.3, half=0.05, step=0.005)
     place = np.array([[0.6, 0.0, 0.0]])
-    one = SeenSpace(np.vstack([wall, blocker]), np.zeros((1, 3)))
-    two = SeenSpace(np.vstack([wall, blocker]), np.array([[0.0, 0.0, 0.0], [0.0, 0.6, 0.0]]))
+    one = SeenSpace(np.vstack([wall, blocker]), np.zeros((1, 3)), cfg)
+    two = SeenSpace(np.vstack([wall, blocker]), np.array([[0.0, 0.0, 0.0], [0.0, 0.6, 0.0]]), cfg)
     assert not one.seen_empty(place).any() and two.seen_empty(place).all()
 
 
@@ -52,8 +52,7 @@ def test_footprint_grows_for_sliding_surfaces_and_shrinks_for_unexplained_points
                        [0.395, 0.1],   # the outermost cell: the carcass wall a box slides between
                        [0.37, 0.1],    # well inside
                        [0.6, 0.1]])    # elsewhere
-    inside, inset = footprint_masks([front, probes], [core, np.zeros(len(probes), bool)], cfg.footprint_m,
-                                    cfg.inset_m)
+    inside, inset = footprint_masks([front, probes], [core, np.zeros(len(probes), bool)], cfg)
     assert inside[1].tolist() == [True, True, True, True, False]
     assert inset[1].tolist() == [True, False, False, True, False]
     assert inside[0].all() and 0.7 < inset[0].mean() < 0.9  # one 1 cm rim of a 40 × 20 cm front shaved

@@ -149,9 +149,9 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     """Everything the tables need from one scene (see module docstring)."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.eval.scene_match import evaluate_scene as match_scene
-    from houseditto.pipeline.aggregate import geometric_only
     from houseditto.pipeline.articulation import ArticulationEstimator
     from houseditto.pipeline.explore import explore_hotspots
+    from houseditto.pipeline.geometric import geometric_only
     from houseditto.pipeline.robot import SimRobot
     from houseditto.pipeline.system import load_estimator, load_verifier
     from houseditto.train.articulation import load_articulation_model

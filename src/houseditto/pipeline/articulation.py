@@ -12,7 +12,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from houseditto.pipeline.aggregate import GeometryConfig, consensus, refine_with_geometry
+from houseditto.pipeline.consensus import consensus
+from houseditto.pipeline.geometric import GeometryConfig, refine_with_geometry
 from houseditto.types import JointEstimate
 
 GEOMETRY = GeometryConfig()

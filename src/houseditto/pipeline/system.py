@@ -55,8 +55,8 @@ def default_scene(out_dir: str | Path) -> Path:
 
 
 def load_estimator(cfg: SystemConfig):
-    from houseditto.pipeline.aggregate import GeometryConfig
     from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.pipeline.geometric import GeometryConfig
     from houseditto.train.articulation import load_articulation_model
 
     return ArticulationEstimator(load_articulation_model(cfg.articulation_weights), cfg.n_points,

@@ -7,9 +7,11 @@ missing from the before cloud because the closed front hid it, not because it mo
 
 :class:`SeenSpace` keeps, for each camera eye, a z-buffer of the cloud — the distance to the
 nearest observed point per ``bin_rad`` direction bin of a virtual pinhole camera at the eye,
-looking at the cloud's mean direction, with one-bin holes filled from their neighbours (the cloud
-is voxel-downsampled). A place was *seen empty* when some eye's z-buffer, in that place's
-direction, holds a surface farther than the place by more than ``tol_m``.
+looking at the cloud's mean direction and covering directions within ``arccos(cone_cos)`` of it,
+with holes of ``fill_bins`` bins filled from their neighbours (the cloud is voxel-downsampled). A
+place was *seen empty* when some eye's z-buffer, in that place's direction, holds a surface farther
+than the place by more than ``tol_m``. The numbers come from a
+:class:`~houseditto.pipeline.geometric.config.GeometryConfig` (``seen_*`` fields).
 """
 
 from __future__ import annotations
@@ -17,23 +19,27 @@ from __future__ import annotations
 import numpy as np
 
 from houseditto.conventions import unit
+from houseditto.pipeline.geometric.config import GeometryConfig
+from houseditto.pipeline.geometric.evidence import cross_basis
 
 
 class SeenSpace:
-    """Z-buffers of ``xyz`` (N, 3) seen from ``eyes`` (V, 3), world frame, metres (module docstring)."""
+    """Z-buffers of ``xyz`` (N, 3) seen from ``eyes`` (V, 3), world frame, metres (module docstring);
+    ``cfg``: bins ``seen_bin_rad``, tolerance ``seen_tol_m``, view cone ``seen_cone_cos``, hole filling
+    ``seen_fill_bins``."""
 
-    def __init__(self, xyz: np.ndarray, eyes: np.ndarray, bin_rad: float = 0.012, tol_m: float = 0.03):
+    def __init__(self, xyz: np.ndarray, eyes: np.ndarray, cfg: GeometryConfig):
         from scipy import ndimage
 
-        self.bin_rad, self.tol_m = bin_rad, tol_m
+        self.bin_rad, self.tol_m, self.cone_cos = cfg.seen_bin_rad, cfg.seen_tol_m, cfg.seen_cone_cos
         self.views = []
         xyz = np.asarray(xyz, np.float64)
         for eye in np.asarray(eyes, np.float64).reshape(-1, 3):
             v = xyz - eye
             dist = np.linalg.norm(v, axis=1)
             look = unit(np.mean(v / np.maximum(dist, 1e-9)[:, None], axis=0))
-            e1 = unit(np.cross(look, [0.0, 0.0, 1.0] if abs(look[2]) < 0.9 else [1.0, 0.0, 0.0]))
-            frame = np.stack([look, e1, np.cross(look, e1)])
+            e1, e2 = cross_basis(look, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], cfg.basis_swap_cos)
+            frame = np.stack([look, e1, e2])
             ij, ok = self._pixels(v, dist, frame)
             if not ok.any():
                 continue
@@ -44,13 +50,14 @@ class SeenSpace:
             first = order[np.r_[True, flat[order][1:] != flat[order][:-1]]]
             grid.flat[flat[first]] = dist[ok][first]
             holes = np.isinf(grid)
-            grid[holes] = ndimage.minimum_filter(grid, size=3, mode="constant", cval=np.inf)[holes]
+            grid[holes] = ndimage.minimum_filter(grid, size=2 * cfg.seen_fill_bins + 1, mode="constant",
+                                                 cval=np.inf)[holes]
             self.views.append((eye, frame, lo, grid))
 
     def _pixels(self, v: np.ndarray, dist: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bin indices (M, 2) of eye-relative points ``v`` at distances ``dist``, and which lie in view."""
         local = v @ frame.T
-        ok = local[:, 0] > 0.5 * dist  # within 60° of the look (wider than the cameras)
+        ok = local[:, 0] > self.cone_cos * dist  # within the view cone about the look
         with np.errstate(divide="ignore", invalid="ignore"):
             ij = np.floor(local[:, 1:] / local[:, :1] / self.bin_rad)
         return np.where(ok[:, None], ij, 0).astype(np.int64), ok
@@ -69,3 +76,11 @@ class SeenSpace:
             depth[ok] = grid[k[ok, 0], k[ok, 1]]
             out |= np.isfinite(depth) & (depth > dist + self.tol_m)
         return out
+
+
+def seen_spaces(b: np.ndarray, a: np.ndarray, eyes, cfg: GeometryConfig):
+    """(before, after) :class:`SeenSpace` of the clouds ``b`` (N_b, 3), ``a`` (N_a, 3), or None when
+    ``eyes`` (before eyes (V, 3), after eyes (V, 3)) is None."""
+    if eyes is None:
+        return None
+    return tuple(SeenSpace(xyz, e, cfg) for xyz, e in zip((b, a), eyes))

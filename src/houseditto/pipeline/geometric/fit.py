@@ -1,0 +1,121 @@
+"""The rigid motion of the moving part: contact-anchored multi-start ICP over candidate point sets.
+
+Clouds (N, 3) float64, metres, world frame; a motion is ``(R (3, 3), t (3,))``: ``x ↦ R x + t``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
+from houseditto.pipeline.geometric.evidence import off_floor, segmentation_cache
+from houseditto.pipeline.geometric.segmentation import fit_segmentation, part_segmentation
+from houseditto.pipeline.geometric.visibility import seen_spaces
+
+
+def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig):
+    """``score(R, t)``: the fraction of (up to ``score_samples`` evenly spaced) before points within
+    ``reach_m`` of the contact ``c0`` (3,), off the floor, that the motion carries onto the after cloud
+    (within ``inlier_m``) *and* that staying put explains worse (by ``margin_m``) — how much of the
+    scene the motion accounts for as a moving part."""
+    from scipy.spatial import cKDTree
+
+    near = b[(np.linalg.norm(b - c0, axis=1) < cfg.reach_m) & off_floor(b, cfg)]
+    pts = near[_evenly(len(near), cfg.score_samples)] if len(near) else near
+    tree = cKDTree(a)
+    d_still = tree.query(pts, distance_upper_bound=cfg.clip_m)[0]
+
+    def score(r, t) -> float:
+        if len(pts) == 0:
+            return 0.0
+        d = tree.query(pts @ r.T + t, distance_upper_bound=cfg.clip_m)[0]
+        return float(np.mean((d < cfg.inlier_m) & (d + cfg.margin_m < d_still)))
+
+    return score
+
+
+def acceptable(fit, cfg: GeometryConfig) -> bool:
+    """Whether an ICP fit passes acceptance: inlier ratio ≥ ``min_inliers`` and residual ≤ ``max_rmse_m``."""
+    return fit.inlier_ratio >= cfg.min_inliers and fit.rmse_m <= cfg.max_rmse_m
+
+
+def _evenly(n: int, most: int) -> np.ndarray:
+    """Indices of at most ``most`` evenly spaced items of ``n`` (first and last included)."""
+    return np.linspace(0, n - 1, min(n, most)).astype(int)
+
+
+def _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg: GeometryConfig, anchor):
+    """The start motion of one candidate (before mask ``mb``, after mask ``ma``): of a translation-only
+    ICP from the contact's displacement, the starts of :func:`~houseditto.geometry.motion_starts` and
+    their coarse anchored ICP (at most ``max_rotation_deg``), the one that explains most of the scene,
+    near-ties (``start_tie``) going to the smaller rotation."""
+    from scipy.spatial import cKDTree
+
+    from houseditto.geometry import icp, motion_starts, rotation_angle
+
+    src = b[mb][_evenly(int(mb.sum()), cfg.start_samples)]
+    tree = cKDTree(a[ma])
+    motions = [(np.eye(SPACE_DIM), icp(src, a[ma], np.eye(SPACE_DIM), c1 - c0, iterations=cfg.start_iterations,
+                               inlier_m=cfg.inlier_m, anchor=anchor, tree=tree, rotate=False).translation)]
+    for r0, t0 in motion_starts(src, c0, c1, cfg.start_angles_deg, extra_starts):
+        f = icp(src, a[ma], r0, t0, iterations=cfg.start_iterations, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
+        motions += [(r0, t0), (f.rotation, f.translation)]
+    motions = [m for m in motions if rotation_angle(m[0]) <= np.deg2rad(cfg.max_rotation_deg)]
+    scores = [score(r, t) for r, t in motions]
+    top = max(scores)
+    return min((m for m, s in zip(motions, scores) if s >= top - cfg.start_tie), key=lambda m: rotation_angle(m[0]))
+
+
+def _refine(b, a, r, t, c0, c1, cfg: GeometryConfig, cache, anchor):
+    """ICP of the segmented mobile before points onto the mobile after points, one pass per
+    ``refine_iterations`` entry, re-segmenting (:func:`fit_segmentation`) before each; a motion
+    started without rotation is refined as a translation. The last fit, or None when a segmentation
+    has fewer than ``min_points`` per cloud before the first pass."""
+    from houseditto.geometry import icp, rotation_angle
+
+    rotate = rotation_angle(r) >= np.deg2rad(cfg.revolute_min_deg)
+    fit = None
+    for iterations in cfg.refine_iterations:  # each pass starts from the previous pass's fit
+        mob_b, mob_a = fit_segmentation(b, a, r, t, c0, c1, cfg, cache)
+        if mob_b.sum() < cfg.min_points or mob_a.sum() < cfg.min_points:
+            break
+        src = b[mob_b][_evenly(int(mob_b.sum()), cfg.refine_samples)]
+        fit = icp(src, a[mob_a], r, t, iterations=iterations, inlier_m=cfg.inlier_m, anchor=anchor, rotate=rotate)
+        r, t = fit.rotation, fit.translation
+    return fit
+
+
+def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
+    """Motion of the moving part from noisy candidate point sets, each refined on its own points.
+
+    ``candidates``: (before mask, after mask, extra start rotations (3, 3) — the network's motion for
+    its own mask). For each candidate with ``min_points`` per cloud: its start (:func:`_start`), then
+    refinement (:func:`_refine`); the candidate's refined motion must rotate at most
+    ``max_rotation_deg``. Of the candidates whose refined motion explains within ``score_tie`` of the
+    most (:func:`explained_fraction`) — among those whose fit is :func:`acceptable`, when any is — the
+    one with the lowest residual wins: on val interactions the residual picks the better axis
+    wherever the network's and the change-detection candidates disagree. Returns (fit, mobile_before,
+    mobile_after — the whole part's :func:`part_segmentation`), or None without a usable candidate
+    set. ``c0``, ``c1`` (3,): the contact before and after; ``eyes``: the clouds' camera positions
+    (before (V, 3), after (V, 3)), for the final segmentation (:func:`seen_spaces`).
+    """
+    from houseditto.geometry import rotation_angle
+
+    score = explained_fraction(b, a, c0, cfg)
+    anchor = (c0, c1, cfg.anchor_weight)
+    cache = segmentation_cache(b, a, cfg)
+    results = []
+    for mb, ma, extra_starts in candidates:
+        if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
+            continue
+        r, t = _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg, anchor)
+        fit = _refine(b, a, r, t, c0, c1, cfg, cache, anchor)
+        if fit is not None and rotation_angle(fit.rotation) <= np.deg2rad(cfg.max_rotation_deg):
+            results.append((score(fit.rotation, fit.translation), -fit.rmse_m, fit))
+    if not results:
+        return None
+    pool = [r for r in results if acceptable(r[2], cfg)] or results  # an acceptable fit beats a better-scoring poor one
+    top = max(r[0] for r in pool)
+    fit = max((r for r in pool if r[0] >= top - cfg.score_tie), key=lambda r: r[1])[2]
+    return fit, *part_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache,
+                                   seen=seen_spaces(b, a, eyes, cfg))
