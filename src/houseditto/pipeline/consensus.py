@@ -27,7 +27,7 @@ class ConsensusConfig:
 
     mobile_prob: float = 0.5
     """A point is predicted mobile when its sigmoid probability exceeds this: the decision threshold
-    the segmentation head was trained for (balanced BCE)."""
+    of the segmentation head's binary cross-entropy."""
     min_mobile_points: int = 5
     """With fewer points predicted mobile, the consensus is taken over the most-likely points instead
     (``fallback_quantile``): a median of a handful of points is noise."""

@@ -2,7 +2,8 @@
 
 Units: metres, radians inside the code; fields named ``*_deg`` hold degrees. Frames: world, z up.
 The defaults are the values the stage was tuned with on val interactions (the benchmark numbers
-depend on them); a field's docstring says what it does and why it has its value.
+depend on them). Distances are set against the object observation's clouds: 1 cm voxels
+(``ObserveConfig.voxel_m``), cameras 0.75 m from the hotspot with a 75° vertical field of view.
 """
 
 from __future__ import annotations
@@ -22,23 +23,24 @@ class GeometryConfig:
     """Acceptance: least fraction of the fitted mobile points the final ICP pairs within its
     inlier distance. Below this the fit explains too little of what it claims moved."""
     max_rmse_m: float = 0.008
-    """Acceptance: largest ICP residual (m) of the fitted pairs; about half a 1.5 cm voxel, what a
-    rigid motion of a well-segmented part reaches on our fused clouds."""
+    """Acceptance: largest ICP residual (m) of the fitted pairs: under one 1 cm voxel, the residual
+    of a rigid motion of the right points; a wrong segmentation or motion leaves more."""
     fallback_inlier_fraction: float = 0.5
     """An unaccepted fit may still replace the network's joint (as ``JointSource.UNACCEPTED_FIT``)
     only when its inlier ratio is at least this fraction of ``min_inliers``: failing by a little,
     not by far."""
     revolute_min_deg: float = 2.0
-    """Rotation (deg) below which a fitted motion is a translation (prismatic) and is refined as one;
-    GEOMETRY_NOTES: a 2° threshold typed 25/25 joints, a drawer's ICP wobble stays below it."""
+    """Rotation (deg) below which a fitted motion is a translation (prismatic) and is refined as one:
+    GEOMETRY_NOTES measured this threshold typing 25 of 25 joints."""
     min_points: int = 30
     """Fewest mobile points, per cloud, a candidate or a segmentation needs to be fitted or grown:
     fewer cannot pin down six degrees of freedom through noise."""
 
     # --- change detection and reach ----------------------------------------------------------
     change_m: float = 0.02
-    """A point has *changed* when the other cloud has no point within this (m): above the 1.5 cm
-    voxel, so resampling alone does not count; also the least translation that counts as moving."""
+    """A point has *changed* when the other cloud has no point within this (m): two 1 cm voxels, so
+    resampling alone does not count; also the least translation that counts as moving (a motion that
+    turns less than ``revolute_min_deg`` and moves less is no translation)."""
     reach_m: float = 0.8
     """Change detection, the fit's segmentation and its score look only this far (m) from the contact:
     the part the gripper held, not what moved elsewhere in the views."""
@@ -47,7 +49,8 @@ class GeometryConfig:
     taller than the neighbourhood worth fitting."""
     floor_m: float = 0.015
     """Height (m) of the floor band above the cloud's ``floor_quantile`` height, left out of change
-    detection and scoring (one voxel): floor points moved along the floor land on floor again."""
+    detection, scoring and segmentation (1.5 voxels): floor points moved along the floor land on
+    floor again."""
     floor_quantile: float = 0.01
     """Quantile of the points' heights taken as the floor level: the lowest 1%, robust to a few
     stray points below the floor."""
@@ -58,17 +61,18 @@ class GeometryConfig:
     # --- point-to-point evidence -------------------------------------------------------------
     inlier_m: float = 0.015
     """A moved point is explained by the motion when it lands within this (m) of the other cloud
-    (one 1.5 cm voxel); also the ICP inlier distance and the thickness of a sliding plane."""
+    (1.5 voxels: a voxel's resampling jitter plus noise); also the ICP inlier distance, the widening of
+    a sliding part's extent and the thickness of a sliding plane."""
     margin_m: float = 0.005
     """The motion must explain a point better than staying put by this (m) for the point to count
-    as mobile: a third of a voxel, above resampling jitter."""
+    as mobile: half a voxel, so a point both explanations fit alike is not taken for moved."""
     clip_factor: float = 4.0
     """Distances to the other cloud are clipped at ``clip_factor * inlier_m`` (:attr:`clip_m`): farther,
     neither explanation fits. A rotation's points count as carried within this bound (its fit error
     grows with the distance from the hinge)."""
     link_m: float = 0.025
     """Mobile points closer than this (m) are one connected piece (components through the contact):
-    under two voxels, so a seam between the part and the carcass does not bridge them."""
+    2.5 voxels, bridging a missing voxel on a surface but not the gap to an unrelated one."""
     facing_deg: float = 30.0
     """In the reported segmentation a rotation's loose matches (carried farther than ``inlier_m``) count
     only where the two surfaces' normals are within this angle (deg): a shelf revealed behind a door,
@@ -83,7 +87,7 @@ class GeometryConfig:
     coordinates unchanged, so the part's points all fall on its explained points' footprint."""
     footprint_close_cells: int = 2
     """Holes in the footprint raster of up to this many cells are closed (binary closing iterations):
-    sampling gaps of a 1.5 cm voxel cloud on 1 cm cells."""
+    the sampling gaps of a 1 cm voxel cloud projected onto 1 cm cells."""
     inset_m: float = 0.01
     """Points neither explanation fits (and, in the reported segmentation, points both fit) must lie
     this far (m) inside the footprint: the carcass walls a drawer slides between lie at its front's edge."""
@@ -97,8 +101,8 @@ class GeometryConfig:
     """Grown pieces of the reported part join when within ``attach_part_links * link_m``: the front,
     or the carcass rail above it, hides the tray just behind it."""
     plane_samples: int = 2000
-    """Most explained points (evenly spaced) the sliding-plane test fits a plane to; plenty for a
-    3-parameter fit, and bounds its cost."""
+    """Most explained points (evenly spaced) the sliding-plane test fits a plane to: plenty for a
+    plane, and it bounds the SVD's cost."""
     plane_tol_deg: float = 10.0
     """A sliding panel's plane contains the motion direction within this angle (deg): the panel
     slides in its own plane, a drawer's front is across its motion."""
@@ -121,8 +125,8 @@ class GeometryConfig:
     """Starts whose score (:func:`explained_fraction`) is within this of the best are a near-tie, won
     by the smaller rotation: a flat panel fits as well turned as slid, and sliding is the simpler story."""
     refine_samples: int = 2500
-    """Most segmented mobile before points (evenly spaced) the refining ICP fits; enough for a
-    sub-degree axis, and bounds the cost (GEOMETRY_NOTES: ~0.06 s at 3-7k points)."""
+    """Most segmented mobile before points (evenly spaced) the refining ICP fits: it bounds the cost
+    (GEOMETRY_NOTES: ~0.06 s per estimate at 3-7k points, sub-degree axes)."""
     refine_iterations: tuple[int, ...] = (40, 20)
     """ICP iterations of each refining pass; the clouds are re-segmented before each pass with the
     previous pass's motion."""
@@ -140,14 +144,14 @@ class GeometryConfig:
 
     # --- free space (known cameras) ----------------------------------------------------------
     seen_bin_rad: float = 0.012
-    """Direction bin (rad) of the z-buffers of :class:`SeenSpace`: ~1.2 cm at 1 m, a voxel's size at the
-    observation distance, so a voxel cloud fills its bins."""
+    """Direction bin (rad) of the z-buffers (:class:`~.visibility.SeenSpace`): 9 mm at the observation's 0.75 m,
+    about a 1 cm voxel, so a voxel cloud fills nearly every bin (``seen_fill_bins`` fills the rest)."""
     seen_tol_m: float = 0.03
     """A place was seen empty when a z-buffer holds a surface farther than it by more than this (m):
-    two voxels, above depth and voxel noise."""
+    three voxels, so a point on (or just in front of) the surface seen is not."""
     seen_cone_cos: float = 0.5
     """The z-buffers cover directions within arccos of this of their look direction (0.5: 60°),
-    wider than the observation cameras' field of view."""
+    wider than the observation cameras' field of view (37.5° half-angle vertically)."""
     seen_fill_bins: int = 1
     """Holes in a z-buffer of this many bins are filled from their neighbours' nearest depth (a
     ``2 k + 1`` minimum filter): gaps of a voxel-downsampled cloud, not real openings."""
