@@ -28,12 +28,12 @@ import numpy as np
 
 from houseditto.assets.apartment import split_seed, write_apartment
 from houseditto.assets.scene_spec import load_scene
-from houseditto.sim.judge import judge_hotspots, precision
 from houseditto.io_utils import atomic_write_json
 from houseditto.pipeline.affordance_map import predict_affordance
 from houseditto.pipeline.hotspots import NMSConfig, find_hotspots
 from houseditto.pipeline.system import SystemConfig
 from houseditto.pipeline.verifier import find_verified_hotspots
+from houseditto.sim.judge import judge_hotspots, precision
 from houseditto.sim.sensing import scan_scene
 from houseditto.sim.world import PyBulletWorld
 from houseditto.train.affordance import load_affordance_model

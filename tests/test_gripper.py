@@ -10,7 +10,7 @@ from houseditto.assets.furniture import ARTICULATED
 from houseditto.assets.scene_spec import load_scene
 from houseditto.conventions import axis_angle_error, point_line_distance
 from houseditto.geometry import screw_from_motion
-from houseditto.pipeline.aggregate import GeometryConfig, fit_moving_part
+from houseditto.pipeline.geometric import GeometryConfig, fit_moving_part
 from houseditto.sim.gripper import FloatingBallGripper, pull_directions
 from houseditto.sim.oracle import part_front_normal, pull_open
 from houseditto.sim.sensing import observe_object

@@ -87,7 +87,7 @@ class GeometricEstimator:
     """The geometric stage alone on an interaction (no network)."""
 
     def estimate(self, interaction, centre):
-        from houseditto.pipeline.aggregate import GeometryConfig, geometric_only
+        from houseditto.pipeline.geometric import GeometryConfig, geometric_only
 
         return geometric_only(interaction.before.cloud.xyz, interaction.after.cloud.xyz, interaction.contact_before,
                               interaction.contact_after, GeometryConfig(), eyes=interaction.eyes)

@@ -60,10 +60,10 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
 
     from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
-    from houseditto.sim.judge import judge_hotspots
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.pipeline.verifier import hotspot_windows
+    from houseditto.sim.judge import judge_hotspots
     from houseditto.sim.sensing import scan_scene
     from houseditto.sim.world import PyBulletWorld
 

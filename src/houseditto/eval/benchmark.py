@@ -146,8 +146,8 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     """Everything the tables need from one scene (see module docstring)."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.eval.scene_match import evaluate_scene as match_scene
-    from houseditto.pipeline.aggregate import GeometryConfig, geometric_only
     from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.pipeline.geometric import GeometryConfig, geometric_only
     from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.system import load_estimator, load_verifier
     from houseditto.sim.robot import SimRobot

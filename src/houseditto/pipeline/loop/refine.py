@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from houseditto.conventions import PRISMATIC, axis_angle_error, closest_point_on_line, unit
-from houseditto.pipeline.aggregate import motion_of
+from houseditto.pipeline.geometric import motion_of
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.loop.rounds import Round, estimate_round, mobile_segment
 from houseditto.types import Interaction, JointEstimate, Robot
