@@ -77,6 +77,8 @@ def test_voxel_surface_obj_counts_exposed_faces():
 def test_urdf_loads_with_joint_types_limits_and_axes(tmp_path):
     import pybullet as pb
 
+    from houseditto.conventions import quat_to_matrix
+
     model = SceneModel([_part(0, (0, 0, 0.5)), _part(1, (1, 0, 0.5), "prismatic", (1, 0, 0))],
                        _plate((0, 0, 0), (3, 3, 0.01)), np.full((2000, 3), 0.5, np.float32), "test")
     path = write_scene_urdf(model, tmp_path)
@@ -88,7 +90,9 @@ def test_urdf_loads_with_joint_types_limits_and_axes(tmp_path):
         infos = [pb.getJointInfo(body, j, physicsClientId=cid) for j in range(n)]
         assert [i[2] for i in infos] == [pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC]
         assert [round(i[9], 4) for i in infos] == [0.5, 0.5]
-        assert np.allclose(infos[1][13], [1, 0, 0])
+        # pybullet reports a joint axis in the child's inertial frame (rotated to the box's principal axes)
+        inertial_rot = quat_to_matrix(pb.getDynamicsInfo(body, 1, physicsClientId=cid)[4])
+        assert np.allclose(inertial_rot @ np.asarray(infos[1][13]), [1, 0, 0], atol=1e-6)
         pb.resetJointState(body, 1, 0.3, physicsClientId=cid)
         moved = pb.getLinkState(body, 1, computeForwardKinematics=True, physicsClientId=cid)[4]
         assert np.allclose(moved, np.asarray(model.parts[1].pivot) + np.array([0.3, 0, 0]), atol=1e-5)

@@ -6,8 +6,9 @@ centre) with the world's orientation, its ``axis`` the estimated unit axis, and 
 range; the zero state is the scanned state. The part's link carries an oriented box fitted to its
 segment (:func:`houseditto.export.boxes.oriented_box`) as visual and collision geometry, and a solid
 box's inertia (``PART_MASS_KG``) whose ``<inertial><origin rpy>`` is the box's rotation: the
-``ixx iyy izz`` written are the principal moments about the box's own axes. Links are named
-``part_XX_<label>`` (:mod:`houseditto.export.labels`), joints ``joint_<id>``. The collision box is
+``ixx iyy izz`` written are the principal moments about the box's own axes (PyBullet reads them
+with ``flags=URDF_USE_INERTIA_FROM_FILE``; without, it recomputes them from the collision box).
+Links are named ``part_XX_<label>`` (:mod:`houseditto.export.labels`), joints ``joint_<id>``. The collision box is
 the fitted box shrunk clear of earlier parts' collision boxes (:func:`part_collision_boxes`), so
 closed neighbouring fronts do not touch (MuJoCo collides sibling links; PyBullet does not).
 
@@ -126,8 +127,12 @@ def part_collision_boxes(parts, clearance_m: float = PART_CLEARANCE_M) -> list[t
     return out
 
 
+def _precise(v) -> str:
+    return " ".join(f"{float(x):.9g}" for x in v)
+
+
 def _box_xml(centre, rot, size, origin) -> str:
-    return (f'<origin xyz="{format_floats(centre - origin)}" rpy="{format_floats(_rpy(rot))}"/>'
+    return (f'<origin xyz="{_precise(centre - origin)}" rpy="{_precise(_rpy(rot))}"/>'
             f'<geometry><box size="{format_floats(size)}"/></geometry>')
 
 
@@ -138,7 +143,7 @@ def part_xml(p, collision_box: tuple | None = None) -> list[str]:
     link = part_name(p, label)
     centre, rot, size = oriented_box(p.segment_xyz)
     origin = np.asarray(p.pivot, dtype=np.float64)
-    frame = f'<origin xyz="{format_floats(centre - origin)}" rpy="{format_floats(_rpy(rot))}"/>'
+    frame = f'<origin xyz="{_precise(centre - origin)}" rpy="{_precise(_rpy(rot))}"/>'
     geom = _box_xml(centre, rot, size, origin)
     collision = f"    <collision>{_box_xml(*collision_box, origin)}</collision>" if collision_box is not None else ""
     inertia = box_principal_inertia(PART_MASS_KG, size)
@@ -147,7 +152,7 @@ def part_xml(p, collision_box: tuple | None = None) -> list[str]:
         hi = lo + 1e-4
     return ["  " + _describe(p, label), f"  <link name={quoteattr(link)}>",
             f'    <inertial>{frame}<mass value="{PART_MASS_KG}"/>'
-            f'<inertia ixx="{inertia[0]:.6g}" iyy="{inertia[1]:.6g}" izz="{inertia[2]:.6g}" ixy="0" ixz="0" '
+            f'<inertia ixx="{inertia[0]:.9g}" iyy="{inertia[1]:.9g}" izz="{inertia[2]:.9g}" ixy="0" ixz="0" '
             'iyz="0"/></inertial>',
             f'    <visual>{geom}<material name="part{p.id}"><color rgba="0.9 0.45 0.1 1"/></material></visual>',
             *([collision] if collision else []), "  </link>",
