@@ -290,23 +290,21 @@ def test_yourdfpy_reads_the_twin(twin):
 
 
 @pytest.fixture(scope="module")
-def recorded_twin(tmp_path_factory) -> Path:
-    """The twin of the committed real-world-style example (noisy scan, floor σ ≈ 1.4 cm, y up)."""
-    from houseditto.pipeline.system import run_recorded
+def recorded_scan_twin(tmp_path_factory) -> tuple[SceneModel, Path]:
+    """The twin of the committed real-world-style scan (noisy: floor σ ≈ 1.4 cm; y up), parts left out."""
+    from houseditto.scan_io import load_scan
 
-    example = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
+    scan = load_scan(Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet" / "scan.ply", up="y")
+    model = SceneModel([], scan.xyz, scan.rgb, "recorded_cabinet")
     out = tmp_path_factory.mktemp("recorded_twin")
-    run_recorded(example / "scan.ply", example / "interactions", out, up="y", progress=False)
-    write_twin(SceneModel.load(out), out)
-    return out
+    return model, write_twin(model, out)["urdf"]
 
 
-def test_recorded_twin_holds_a_ball_on_its_noisy_floor(recorded_twin):
-    model = SceneModel.load(recorded_twin)
+def test_recorded_twin_holds_a_ball_on_its_noisy_floor(recorded_scan_twin):
+    model, urdf = recorded_scan_twin
     drop = np.array([1.5, 0.0])
     near = np.linalg.norm(model.static_xyz[:, :2] - drop, axis=1) < 0.15
     floor = float(np.median(model.static_xyz[near & (model.static_xyz[:, 2] < 0.1), 2]))
-    assert abs(floor) < 0.01
-    urdf = recorded_twin / "scene.urdf"
+    assert abs(floor) < 0.01 and np.std(model.static_xyz[near, 2]) > 0.01  # noisy, as a real scan
     for z in _pybullet_drop(urdf, [(*drop, 0.5)]) + _mujoco_drop(urdf, [(*drop, 0.5)]):
         assert abs(z - 0.05 - floor) < 0.01, (z, floor)

@@ -116,19 +116,13 @@ def boxes_overlap(c1, r1, h1, c2, r2, h2, eps: float = 1e-9) -> bool:
     """Whether two oriented boxes (centre (3,), axes as columns (3, 3), half sizes (3,)) intersect
     (separating-axis test over the 15 candidate axes)."""
     r1, r2 = np.asarray(r1, dtype=np.float64), np.asarray(r2, dtype=np.float64)
-    axes = [r1[:, i] for i in range(3)] + [r2[:, i] for i in range(3)]
-    axes += [np.cross(r1[:, i], r2[:, j]) for i in range(3) for j in range(3)]
+    axes = np.concatenate([r1.T, r2.T, np.cross(r1.T[:, None, :], r2.T[None, :, :]).reshape(9, 3)])
+    norms = np.linalg.norm(axes, axis=1)
+    axes = axes[norms > 1e-9] / norms[norms > 1e-9, None]
     d = np.asarray(c2, dtype=np.float64) - np.asarray(c1, dtype=np.float64)
-    for a in axes:
-        n = np.linalg.norm(a)
-        if n < 1e-9:
-            continue
-        a = a / n
-        ra = np.sum(np.abs(r1.T @ a) * h1)
-        rb = np.sum(np.abs(r2.T @ a) * h2)
-        if abs(d @ a) > ra + rb + eps:
-            return False
-    return True
+    ra = np.abs(axes @ r1) @ np.asarray(h1, dtype=np.float64)
+    rb = np.abs(axes @ r2) @ np.asarray(h2, dtype=np.float64)
+    return bool(np.all(np.abs(axes @ d) <= ra + rb + eps))
 
 
 def shrink_clear(lo: np.ndarray, hi: np.ndarray, rot: np.ndarray, obstacles) -> tuple[np.ndarray, np.ndarray] | None:

@@ -62,6 +62,14 @@ class _Run:
     idx: np.ndarray  # indices of its points
 
 
+def _sorted_percentiles(values: np.ndarray, qs) -> np.ndarray:
+    """Percentiles (linear interpolation, as numpy's default) of already sorted values."""
+    pos = np.asarray(qs, dtype=np.float64) / 100.0 * (len(values) - 1)
+    lo = np.floor(pos).astype(np.int64)
+    hi = np.minimum(lo + 1, len(values) - 1)
+    return values[lo] + (values[hi] - values[lo]) * (pos - lo)
+
+
 def _column_runs(xyz: np.ndarray, cfg: CollisionConfig) -> dict[tuple[int, int], list[_Run]]:
     cells = np.floor(xyz[:, :2] / cfg.cell_m).astype(np.int64)
     order = np.lexsort((xyz[:, 2], cells[:, 1], cells[:, 0]))
@@ -74,8 +82,7 @@ def _column_runs(xyz: np.ndarray, cfg: CollisionConfig) -> dict[tuple[int, int],
     for s, e in zip(starts.tolist(), ends.tolist()):
         if e - s < cfg.min_points:
             continue
-        zs = z[s:e]
-        p2, p5, p50, p95, p98 = np.percentile(zs, [2, 5, 50, 95, 98])
+        p2, p5, p50, p95, p98 = _sorted_percentiles(z[s:e], (2, 5, 50, 95, 98))
         plate = p95 - p5 < cfg.plate_m
         run = _Run(plate, p50 - cfg.thickness_m if plate else p2, p50 if plate else p98, order[s:e])
         runs.setdefault((int(c[s, 0]), int(c[s, 1])), []).append(run)
