@@ -43,12 +43,15 @@ def summary_of(model, evaluation: dict | None) -> dict:
 
 
 def _part_rows(model) -> list[str]:
-    lines = ["| part | object | joint | axis (world) | pivot (m) | observed range | rounds | source | at limit |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    from houseditto.export.labels import label_text, part_label
+
+    lines = ["| part | label | object | joint | axis (world) | pivot (m) | observed range | rounds | source "
+             "| at limit |", "|---|---|---|---|---|---|---|---|---|---|"]
     for p in model.parts:
         unit = "deg" if p.joint_type == REVOLUTE else "m"
         rng = np.rad2deg(p.range) if p.joint_type == REVOLUTE else np.asarray(p.range)
-        lines.append(f"| {p.id} | {p.object_id} | {p.joint_type} | {np.round(p.axis, 3).tolist()} | "
+        lines.append(f"| {p.id} | {label_text(part_label(p))} | {p.object_id} | {p.joint_type} | "
+                     f"{np.round(p.axis, 3).tolist()} | "
                      f"{np.round(p.pivot, 3).tolist()} | {rng[0]:.2f} – {rng[1]:.2f} {unit} | {p.rounds} | "
                      f"{p.source} | {'yes' if p.at_limit else 'no'} |")
     return lines
@@ -70,7 +73,8 @@ def truth_table(evaluation: dict) -> list[str]:
 
 def write_report(path: str | Path, name: str, model, summary: dict, evaluation: dict | None) -> None:
     lines = [f"# houseditto: {name}", "", "Units: metres, degrees; world frame, z up. Files: `articulation.json` "
-             "(parts, joints, ranges), `scene.urdf` (digital twin), `viewer.html` (open offline).", ""]
+             "(parts, joints, ranges), `scene.urdf` (digital twin: static collision boxes, parts as jointed boxes), "
+             "`static.ply` / `parts/*.ply` (point clouds), `viewer.html` (open offline).", ""]
     lines += [f"- {k}: {v}" for k, v in summary["headline"].items()]
     timings = model.stats.get("timings_s", {})
     if timings:
