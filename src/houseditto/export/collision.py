@@ -62,12 +62,13 @@ class _Run:
     idx: np.ndarray  # indices of its points
 
 
-def _sorted_percentiles(values: np.ndarray, qs) -> np.ndarray:
-    """Percentiles (linear interpolation, as numpy's default) of already sorted values."""
-    pos = np.asarray(qs, dtype=np.float64) / 100.0 * (len(values) - 1)
+def _run_percentiles(z: np.ndarray, starts: np.ndarray, counts: np.ndarray, q: float) -> np.ndarray:
+    """The ``q``-th percentile (linear interpolation, numpy's default) of each run ``z[s : s + n]``
+    of the sorted-within-runs heights ``z``."""
+    pos = starts + q / 100.0 * (counts - 1)
     lo = np.floor(pos).astype(np.int64)
-    hi = np.minimum(lo + 1, len(values) - 1)
-    return values[lo] + (values[hi] - values[lo]) * (pos - lo)
+    hi = np.minimum(lo + 1, starts + counts - 1)
+    return z[lo] + (z[hi] - z[lo]) * (pos - lo)
 
 
 def _column_runs(xyz: np.ndarray, cfg: CollisionConfig) -> dict[tuple[int, int], list[_Run]]:
@@ -77,15 +78,17 @@ def _column_runs(xyz: np.ndarray, cfg: CollisionConfig) -> dict[tuple[int, int],
     new_col = np.r_[True, np.any(c[1:] != c[:-1], axis=1)]
     new_run = new_col | np.r_[True, np.diff(z) > cfg.gap_m]
     starts = np.flatnonzero(new_run)
-    ends = np.r_[starts[1:], len(z)]
+    counts = np.diff(np.r_[starts, len(z)])
+    keep = counts >= cfg.min_points
+    starts, counts = starts[keep], counts[keep]
+    p2, p5, p50, p95, p98 = (_run_percentiles(z, starts, counts, q) for q in (2, 5, 50, 95, 98))
+    plate = p95 - p5 < cfg.plate_m
+    lo = np.where(plate, p50 - cfg.thickness_m, p2)
+    hi = np.where(plate, p50, p98)
     runs: dict[tuple[int, int], list[_Run]] = {}
-    for s, e in zip(starts.tolist(), ends.tolist()):
-        if e - s < cfg.min_points:
-            continue
-        p2, p5, p50, p95, p98 = _sorted_percentiles(z[s:e], (2, 5, 50, 95, 98))
-        plate = p95 - p5 < cfg.plate_m
-        run = _Run(plate, p50 - cfg.thickness_m if plate else p2, p50 if plate else p98, order[s:e])
-        runs.setdefault((int(c[s, 0]), int(c[s, 1])), []).append(run)
+    for k, (s, n) in enumerate(zip(starts.tolist(), counts.tolist())):
+        runs.setdefault((int(c[s, 0]), int(c[s, 1])), []).append(
+            _Run(bool(plate[k]), float(lo[k]), float(hi[k]), order[s:s + n]))
     return runs
 
 
