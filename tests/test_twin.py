@@ -308,3 +308,22 @@ def test_recorded_twin_holds_a_ball_on_its_noisy_floor(recorded_scan_twin):
     assert abs(floor) < 0.01 and np.std(model.static_xyz[near, 2]) > 0.01  # noisy, as a real scan
     for z in _pybullet_drop(urdf, [(*drop, 0.5)]) + _mujoco_drop(urdf, [(*drop, 0.5)]):
         assert abs(z - 0.05 - floor) < 0.01, (z, floor)
+
+
+def test_static_boxes_sit_on_the_surfaces_and_clear_every_sweep(twin):
+    from houseditto.export.boxes import boxes_overlap, swept_boxes
+    from houseditto.export.collision import CollisionConfig, static_collision_boxes
+
+    model, _ = twin
+    cfg = CollisionConfig()
+    lo, hi = static_collision_boxes(model.static_xyz, model.parts, cfg)
+    assert 10 < len(lo) < 400 and np.all(hi > lo)
+    floor = np.all((lo[:, :2] <= [1.0, -0.5]) & (hi[:, :2] >= [1.0, -0.5]), axis=1)
+    assert floor.sum() == 1 and abs(hi[floor, 2][0]) < 0.003  # the median of a noisy floor, not its top
+    assert np.prod((hi - lo)[floor][0, :2]) > 1.0  # one big box, not a voxel carpet
+    for p in model.parts:
+        for c, r, h in zip(*swept_boxes(p, cfg.keepout_margin_m - 1e-4)):
+            reach = np.abs(r) @ h  # the swept box's world AABB first, the exact test on what it touches
+            near = np.all((lo <= c + reach) & (hi >= c - reach), axis=1)
+            for a, b in zip(lo[near], hi[near]):
+                assert not boxes_overlap((a + b) / 2, np.eye(3), (b - a) / 2, c, r, h), (p.id, a, b)
