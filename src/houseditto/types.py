@@ -136,35 +136,109 @@ class PointCloud:
 
     @classmethod
     def load(cls, path: str | Path) -> PointCloud:
-        """Read a cloud written by :meth:`save`; bad files raise :class:`InputFileError`."""
-        path = Path(path)
-        if not path.is_file():
+        """Read a cloud written by :meth:`save`; every problem of the file (not a zip, a bad CRC, a
+        renamed ``.npy``, object or string arrays, a wrong shape or dtype, bad ``meta_json`` or truth)
+        raises :class:`InputFileError`. Points with NaN or infinite coordinates are dropped (with
+        their truth), counted in ``meta['dropped_nonfinite']`` and logged; coordinates beyond float32
+        and colours outside [0, 1] are refused."""
+        from houseditto.io_utils import (
+            as_float32_array,
+            as_int,
+            as_str,
+            as_unit_vector,
+            as_vec3,
+            checked_path,
+            finite_points,
+            is_file,
+            parse_json,
+            require_keys,
+        )
+
+        path = checked_path(path)
+        if not is_file(path):
             raise InputFileError(path, "no such file")
         try:
             z = np.load(path, allow_pickle=False)
         except Exception as exc:
             raise InputFileError(path, f"not a readable .npz file ({exc.__class__.__name__})") from None
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise InputFileError(path, "not a readable .npz file (a single array, not an archive)")
+
+        def member(key: str, kinds: str, ndim: int) -> np.ndarray:
+            try:
+                a = z[key]
+            except Exception as exc:
+                raise InputFileError(path, f"array {key!r} cannot be read ({exc.__class__.__name__})") from None
+            if a.dtype.kind not in kinds or a.ndim != ndim:
+                raise InputFileError(path, f"array {key!r} is {a.dtype} of {a.ndim} dimensions; expected "
+                                           f"{ndim} dimensions of kind {kinds!r}")
+            return a
+
+        def json_member(key: str, kind: type):
+            doc = parse_json(member(key, "U", 0).item(), f"{path} [{key}]")
+            if not isinstance(doc, kind):
+                raise InputFileError(path, f"{key} must hold a JSON {kind.__name__}")
+            return doc
+
+        def limit(v, what: str) -> float:
+            if type(v) not in (int, float) or v != v:
+                raise InputFileError(path, f"{what} must be a number (±Infinity allowed), got {v!r}")
+            return float(v)
+
+        def joint(d, i: int) -> JointSpec:
+            w = f"truth joint {i}"
+            require_keys(d, path, required=list(JointSpec.__dataclass_fields__), where=w)
+            lower, upper = limit(d["lower"], f"{w}.lower"), limit(d["upper"], f"{w}.upper")
+            if lower > upper:
+                raise InputFileError(path, f"{w}: lower {lower} > upper {upper}")
+            return JointSpec(
+                name=as_str(d["name"], path, f"{w}.name"), object_index=as_int(d["object_index"], path,
+                f"{w}.object_index", minimum=0), object_name=as_str(d["object_name"], path, f"{w}.object_name"),
+                category=as_str(d["category"], path, f"{w}.category"),
+                joint_type=as_str(d["joint_type"], path, f"{w}.joint_type", choices=JOINT_TYPES),
+                axis=as_unit_vector(d["axis"], path, f"{w}.axis", name="axis"),
+                pivot=as_vec3(d["pivot"], path, f"{w}.pivot"), lower=lower, upper=upper,
+                child_link=as_str(d["child_link"], path, f"{w}.child_link"),
+                link_index=as_int(d["link_index"], path, f"{w}.link_index", minimum=-1),
+                part_centre=as_vec3(d["part_centre"], path, f"{w}.part_centre"))
+
         with z:
             for key in ("format_version", "xyz", "rgb"):
-                if key not in z:
+                if key not in z.files:
                     raise InputFileError(path, f"missing array {key!r}; not a houseditto cloud")
-            version = int(z["format_version"])
+            version = int(member("format_version", "iu", 0))
             if version != CLOUD_FORMAT_VERSION:
                 raise InputFileError(path, f"format_version {version} is not supported")
-            xyz, rgb = z["xyz"], z["rgb"]
-            if xyz.ndim != 2 or xyz.shape[1] != 3 or rgb.shape != xyz.shape:
+            xyz, rgb = member("xyz", "fiu", 2), member("rgb", "f", 2)
+            if xyz.shape[1:] != (3,) or rgb.shape != xyz.shape:
                 raise InputFileError(path, f"xyz/rgb must be (N, 3), got {xyz.shape} and {rgb.shape}")
             if len(xyz) == 0:
                 raise InputFileError(path, "the cloud is empty")
-            if not np.isfinite(xyz).all():
-                raise InputFileError(path, "xyz holds NaN or infinite values")
+            meta = json_member("meta_json", dict) if "meta_json" in z.files else {}
             truth = None
-            if "truth_part_index" in z:
-                joints = [JointSpec.from_dict(d) for d in json.loads(str(z["truth_joints_json"]))]
-                truth = PointTruth(z["truth_object_index"], z["truth_part_index"], joints)
-            meta = json.loads(str(z["meta_json"])) if "meta_json" in z else {}
+            truth_keys = ("truth_object_index", "truth_part_index", "truth_joints_json")
+            if any(k in z.files for k in truth_keys):
+                if not all(k in z.files for k in truth_keys):
+                    raise InputFileError(path, f"truth needs all of {list(truth_keys)}")
+                docs = json_member("truth_joints_json", list)
+                joints = [joint(d, i) for i, d in enumerate(docs)]
+                obj, part = member("truth_object_index", "iu", 1), member("truth_part_index", "iu", 1)
+                if len(obj) != len(xyz) or len(part) != len(xyz):
+                    raise InputFileError(path, "truth arrays must have one entry per point")
+                if obj.min() < 0 or part.min() < -1 or part.max() >= len(joints):
+                    raise InputFileError(path, "truth indices out of range")
+                truth = PointTruth(obj.astype(np.int32), part.astype(np.int32), joints)
+        keep = finite_points(np.asarray(xyz, dtype=np.float64), path)
+        dropped = int(len(keep) - keep.sum())
+        xyz = as_float32_array(xyz[keep], path, "xyz")
+        rgb = rgb[keep]
+        if not np.isfinite(rgb).all() or rgb.min() < 0 or rgb.max() > 1:
+            raise InputFileError(path, "rgb must lie in [0, 1] (NaN, negative or too large values found)")
+        if dropped:
+            truth = truth.subset(keep) if truth is not None else None
+            prev = meta.get("dropped_nonfinite", 0)
+            meta["dropped_nonfinite"] = dropped + (prev if type(prev) is int else 0)
         return cls(xyz, rgb, truth, meta)
-
 
 class ScenePointCloud(PointCloud):
     """The scan of a whole scene (world frame); ``meta['viewpoints']`` lists the camera eyes used."""
