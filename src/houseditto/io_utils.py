@@ -101,6 +101,14 @@ def is_file(path: Path) -> bool:
         return False
 
 
+def is_dir(path: Path) -> bool:
+    """``path.is_dir()`` that answers False instead of raising on an unusable path."""
+    try:
+        return path.is_dir()
+    except (OSError, ValueError):
+        return False
+
+
 def read_file_bytes(path, missing: str = "no such file", max_bytes: int | None = None) -> bytes:
     """The bytes of ``path``; a missing file, a folder, a permission problem or a file larger than
     ``max_bytes`` raise :class:`InputFileError` naming the file."""
@@ -117,6 +125,15 @@ def read_file_bytes(path, missing: str = "no such file", max_bytes: int | None =
         raise InputFileError(path, f"cannot read ({exc.strerror or exc.__class__.__name__})") from None
 
 
+def is_inside(folder: Path, p: Path) -> bool:
+    """``p`` lies inside ``folder`` once both are resolved (``..`` and symbolic links followed)."""
+    try:
+        Path(p).resolve().relative_to(Path(folder).resolve())
+    except (ValueError, OSError, RuntimeError):
+        return False
+    return True
+
+
 def resolve_inside(root: Path, rel: str, path, what: str, confine: bool) -> Path:
     """``rel`` (a path written in file ``path``) resolved against folder ``root``. With ``confine``
     an absolute path, or one that leaves ``root`` (``..``, a link pointing out), is refused."""
@@ -125,11 +142,8 @@ def resolve_inside(root: Path, rel: str, path, what: str, confine: bool) -> Path
         raise InputFileError(path, f"{what}: absolute path {short(rel)!r} is not allowed (paths are confined "
                                    f"to the scene folder)")
     full = p if p.is_absolute() else root / p
-    if confine:
-        try:
-            full.resolve().relative_to(root.resolve())
-        except (ValueError, OSError, RuntimeError):
-            raise InputFileError(path, f"{what}: path {short(rel)!r} leaves the scene folder {root}") from None
+    if confine and not is_inside(root, full):
+        raise InputFileError(path, f"{what}: path {short(rel)!r} leaves the scene folder {root}")
     return full
 
 
@@ -211,7 +225,8 @@ def require_keys(doc, path, required: Iterable[str] = (), optional: Iterable[str
         raise InputFileError(path, f"{label}: missing required key(s) {missing}")
     unknown = sorted(k for k in doc if k not in required and k not in optional)
     if unknown:
-        raise InputFileError(path, f"{label}: unknown key(s) {[short(k, 40) for k in unknown[:5]]}; allowed: "
+        head = f"{where}: unknown key(s)" if where else "unknown top-level key(s)"
+        raise InputFileError(path, f"{head} {[short(k, 40) for k in unknown[:5]]}; allowed: "
                                    f"{sorted(required + optional)}")
     return doc
 

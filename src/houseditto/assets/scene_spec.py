@@ -13,22 +13,37 @@ Format (version 1), metres, world frame z up, quaternions (x, y, z, w)::
                   "category": "refrigerator",       # optional, default "unknown"
                   "fixed_base": true}]}             # optional, default true
 
-Keys not listed here are an error (a typo must not be silently ignored).
+Keys not listed here are an error (a typo must not be silently ignored); values are strictly typed
+(``true`` is not a number, ``"1"`` is not a number). Each URDF is checked too (see
+:func:`~houseditto.assets.urdf_model.read_urdf`). ``load_scene(path, confine=True)`` refuses URDF and
+mesh paths that leave the scene folder (for scenes from untrusted sources).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from houseditto.errors import InputFileError
-from houseditto.io_utils import atomic_write_json, read_json_document
+from houseditto.io_utils import (
+    MAX_PATH_CHARS,
+    as_bool,
+    as_finite_float,
+    as_list,
+    as_str,
+    as_unit_vector,
+    as_vec3,
+    atomic_write_json,
+    checked_path,
+    is_dir,
+    is_file,
+    read_json_document,
+    require_keys,
+    resolve_inside,
+    short,
+)
 
 SCENE_FORMAT_VERSION = 1
-_TOP_KEYS = {"format_version", "objects", "name", "meta"}
 _OBJECT_KEYS = {"urdf", "position", "orientation_xyzw", "scale", "name", "category", "fixed_base"}
 
 
@@ -72,71 +87,52 @@ class SceneSpec:
 
 def resolve_scene_path(path: str | Path) -> Path:
     """A ``scene.json`` file, or a folder holding one."""
-    path = Path(path)
-    if path.is_dir():
+    path = checked_path(path)
+    if is_dir(path):
         path = path / "scene.json"
-    if not path.is_file():
+    if not is_file(path):
         raise InputFileError(path, "no such scene file (give a scene.json or a folder holding one)")
     return path
 
 
-def _vector(path, where, value, n) -> tuple[float, ...]:
-    if not isinstance(value, list | tuple) or len(value) != n:
-        raise InputFileError(path, f"{where} must be a list of {n} numbers, got {value!r}")
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise InputFileError(path, f"{where} must be a list of {n} numbers, got {value!r}") from None
-    if not all(math.isfinite(v) for v in out):
-        raise InputFileError(path, f"{where} holds NaN or infinite values: {value!r}")
-    return out
+def load_scene(path: str | Path, confine: bool = False) -> SceneSpec:
+    """Read and validate a ``scene.json`` and the URDFs it names (see
+    :func:`~houseditto.assets.urdf_model.read_urdf`); every problem is an :class:`InputFileError`
+    naming the file. With ``confine`` the URDF paths and the mesh paths inside the URDFs must lie in
+    the scene file's folder: an absolute path, or ``..`` (or a link) leaving it, is refused."""
+    from houseditto.assets.urdf_model import read_urdf
 
-
-def load_scene(path: str | Path) -> SceneSpec:
-    """Read and validate a ``scene.json``; every problem is an :class:`InputFileError` naming the file."""
     path = resolve_scene_path(path)
     doc = read_json_document(path, SCENE_FORMAT_VERSION)
-    unknown = set(doc) - _TOP_KEYS
-    if unknown:
-        raise InputFileError(path, f"unknown top-level key(s) {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
-    objects = doc.get("objects")
-    if not isinstance(objects, list) or not objects:
-        raise InputFileError(path, "'objects' must be a non-empty list")
+    require_keys(doc, path, required=("format_version", "objects"), optional=("name", "meta"))
+    objects = as_list(doc["objects"], path, "'objects'", nonempty=True)
     root = path.parent
-    out, names = [], set()
+    out, names, checked = [], set(), set()
     for i, o in enumerate(objects):
         where = f"objects[{i}]"
-        if not isinstance(o, dict):
-            raise InputFileError(path, f"{where} must be a JSON object")
-        unknown = set(o) - _OBJECT_KEYS
-        if unknown:
-            raise InputFileError(path, f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(_OBJECT_KEYS)}")
-        for key in ("urdf", "position"):
-            if key not in o:
-                raise InputFileError(path, f"{where}: missing required key {key!r}")
-        urdf = Path(o["urdf"])
-        urdf = urdf if urdf.is_absolute() else (root / urdf)
-        if not urdf.is_file():
-            raise InputFileError(path, f"{where}: URDF file {o['urdf']!r} not found (looked at {urdf})")
-        pos = _vector(path, f"{where}.position", o["position"], 3)
-        quat = _vector(path, f"{where}.orientation_xyzw", o.get("orientation_xyzw", [0, 0, 0, 1]), 4)
-        qn = float(np.linalg.norm(quat))
-        if qn < 1e-6:
-            raise InputFileError(path, f"{where}.orientation_xyzw is a zero quaternion")
-        quat = tuple(q / qn for q in quat)
-        scale = o.get("scale", 1.0)
-        if not isinstance(scale, int | float) or not math.isfinite(scale) or scale <= 0:
-            raise InputFileError(path, f"{where}.scale must be a positive number, got {scale!r}")
-        name = str(o.get("name") or f"{urdf.stem}_{i}")
+        require_keys(o, path, required=("urdf", "position"), optional=sorted(_OBJECT_KEYS), where=where)
+        rel = as_str(o["urdf"], path, f"{where}.urdf", nonempty=True, max_chars=MAX_PATH_CHARS)
+        urdf = resolve_inside(root, rel, path, f"{where}.urdf", confine)
+        if not is_file(urdf):
+            raise InputFileError(path, f"{where}: URDF file {short(rel, 80)!r} not found "
+                                       f"(looked at {short(urdf, 200)})")
+        pos = tuple(float(v) for v in as_vec3(o["position"], path, f"{where}.position"))
+        quat = tuple(float(v) for v in as_unit_vector(o.get("orientation_xyzw", [0, 0, 0, 1]), path,
+                                                       f"{where}.orientation_xyzw", 4, name="quaternion"))
+        scale = as_finite_float(o.get("scale", 1.0), path, f"{where}.scale", positive=True)
+        name = as_str(o["name"], path, f"{where}.name", nonempty=True) if "name" in o else f"{urdf.stem}_{i}"
         if name in names:
             raise InputFileError(path, f"{where}: duplicate object name {name!r}")
         names.add(name)
-        fixed = o.get("fixed_base", True)
-        if not isinstance(fixed, bool):
-            raise InputFileError(path, f"{where}.fixed_base must be true or false")
-        out.append(SceneObject(urdf.resolve(), pos, quat, float(scale), name, str(o.get("category", "unknown")),
-                               fixed))
+        fixed = as_bool(o.get("fixed_base", True), path, f"{where}.fixed_base")
+        category = as_str(o.get("category", "unknown"), path, f"{where}.category", nonempty=True)
+        urdf = urdf.resolve()
+        if urdf not in checked:
+            read_urdf(urdf, confine_to=root if confine else None)
+            checked.add(urdf)
+        out.append(SceneObject(urdf, pos, quat, scale, name, category, fixed))
     meta = doc.get("meta", {})
     if not isinstance(meta, dict):
         raise InputFileError(path, "'meta' must be a JSON object")
-    return SceneSpec(out, str(doc.get("name", path.parent.name)), meta, path)
+    name = as_str(doc["name"], path, "name") if "name" in doc else path.parent.name
+    return SceneSpec(out, name, meta, path)
