@@ -93,6 +93,15 @@ def checked_path(path) -> Path:
     return Path(text)
 
 
+def path_in_file(text, path, what: str) -> Path:
+    """A path written in file ``path`` (as its ``what``), checked like :func:`checked_path`; the error
+    names the file that holds it."""
+    try:
+        return checked_path(text)
+    except InputFileError as exc:
+        raise InputFileError(path, f"{what}: {exc.problem} ({short(exc.path, 60)})") from None
+
+
 def is_file(path: Path) -> bool:
     """``path.is_file()`` that answers False instead of raising on an unusable path."""
     try:
@@ -137,7 +146,7 @@ def is_inside(folder: Path, p: Path) -> bool:
 def resolve_inside(root: Path, rel: str, path, what: str, confine: bool) -> Path:
     """``rel`` (a path written in file ``path``) resolved against folder ``root``. With ``confine``
     an absolute path, or one that leaves ``root`` (``..``, a link pointing out), is refused."""
-    p = checked_path(rel)
+    p = path_in_file(rel, path, what)
     if confine and p.is_absolute():
         raise InputFileError(path, f"{what}: absolute path {short(rel)!r} is not allowed (paths are confined "
                                    f"to the scene folder)")

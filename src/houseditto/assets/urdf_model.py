@@ -16,7 +16,7 @@ import numpy as np
 
 from houseditto.conventions import PRISMATIC, REVOLUTE
 from houseditto.errors import InputFileError
-from houseditto.io_utils import checked_path, is_file, is_inside, read_file_bytes, short, unit_or_none
+from houseditto.io_utils import checked_path, is_file, is_inside, path_in_file, read_file_bytes, short, unit_or_none
 
 
 @dataclass(frozen=True)
@@ -240,7 +240,7 @@ class _Urdf:
         rel = filename
         for prefix in ("package://", "file://"):
             rel = rel[len(prefix):] if rel.startswith(prefix) else rel
-        p = checked_path(rel)
+        p = path_in_file(rel, self.path, f"{where}: mesh filename")
         if self.confine_to is not None and p.is_absolute():
             self.fail(f"{where}: absolute mesh path {short(filename, 80)!r} is not allowed (paths are confined "
                       f"to the scene folder)")

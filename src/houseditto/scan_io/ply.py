@@ -81,7 +81,7 @@ def parse_header(data: bytes, path) -> tuple[str, list[Element], int]:
         elif key == "element":
             if len(parts) != 3:
                 raise InputFileError(path, f"malformed element line {line[:60]!r} (element NAME COUNT)")
-            if any(e.name == parts[1] for e in elements):
+            if parts[1] == "vertex" and any(e.name == "vertex" for e in elements):
                 raise InputFileError(path, f"element {parts[1][:40]!r} declared twice")
             elements.append(Element(parts[1], parse_count(path, parts[2], f"element {parts[1][:40]!r} count"), []))
         elif key == "property":
