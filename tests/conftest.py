@@ -70,3 +70,25 @@ def dataset(tmp_path_factory):
     seeds = one_room_seeds(2)
     root = tmp_path_factory.mktemp("train")
     return root, seeds, collect(root, "train", seeds, TINY, workers=1, progress=False)
+
+
+# --- the property-based reader suite (tests/test_properties.py) counts the cases it runs -----------
+PROPERTY_CASES = pytest.StashKey[dict]()
+
+
+@pytest.fixture(scope="session")
+def property_cases(request) -> dict:
+    """Session counter of property-suite cases: ``{"cases": n, "clean_errors": k, "by_test": {...}}``;
+    the total is printed in the terminal summary."""
+    return request.config.stash.setdefault(PROPERTY_CASES, {"cases": 0, "clean_errors": 0, "by_test": {}})
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    stats = config.stash.get(PROPERTY_CASES, None)
+    if not stats or not stats["cases"]:
+        return
+    terminalreporter.write_sep("-", "property suite")
+    for name, n in sorted(stats["by_test"].items()):
+        terminalreporter.write_line(f"  {name}: {n} cases")
+    terminalreporter.write_line(f"property suite: {stats['cases']} cases ran ({stats['clean_errors']} refused with "
+                                f"InputFileError, {stats['cases'] - stats['clean_errors']} accepted and valid)")

@@ -145,6 +145,8 @@ def _columns_compressed(body, names, codes, counts, n, path) -> dict[str, np.nda
     sizes = [np.dtype(code).itemsize * c for code, c in zip(codes, counts)]
     if raw != n * sum(sizes):
         raise InputFileError(path, f"binary_compressed data declares {raw} bytes; {n} points need {n * sum(sizes)}")
+    if raw > 90 * packed + 64:  # an LZF run of 3 bytes yields at most 264: no stream expands more
+        raise InputFileError(path, f"corrupt binary_compressed data ({packed} bytes cannot hold {raw})")
     if len(body) - 8 < packed:
         raise InputFileError(path, f"truncated: {packed} compressed bytes declared, {len(body) - 8} present")
     try:
