@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scan_fixtures import packed_rgb, pcd_bytes, ply_bytes, vertex_element
 
 from houseditto.errors import InputFileError
 from houseditto.scan_io import read_cloud_file
 from houseditto.scan_io.lzf import LZFError, lzf_decompress
 from houseditto.types import PointCloud, PointTruth
+from scan_fixtures import packed_rgb, pcd_bytes, ply_bytes, vertex_element
 
 FIXTURE = __import__("pathlib").Path(__file__).parent / "fixtures" / "mesh_cabinet"
 DEADLINE_MS = 1500
@@ -349,6 +349,8 @@ test_scene_json_mutations, test_scene_json_mutations_robust = prop_scene_json_mu
 
 # --- URDF --------------------------------------------------------------------------------------------
 _ATTR = re.compile(rb'="([^"]*)"')
+URDF_VALUES = [*INTERESTING, "0 0 0", "nan 0 1", "1 1", "-1 2 3", "1e400 0 0", "door", "body", "../x.obj",
+               "/etc/hostname", "handle", "revolute", "prismatic", "floating"]
 
 
 @_suite(150, st.data())
@@ -360,8 +362,7 @@ def prop_urdf_mutations(work, property_cases, data):
         spans = [m.span(1) for m in _ATTR.finditer(text)]
         if spans and data.draw(st.booleans()):
             a, b = data.draw(st.sampled_from(spans))
-            value = data.draw(st.sampled_from(INTERESTING + ["0 0 0", "nan 0 1", "1 1", "-1 2 3", "1e400 0 0",
-                                                             "door", "body", "../x.obj", "/etc/hostname"]))
+            value = data.draw(st.sampled_from(URDF_VALUES))
             text = text[:a] + value.encode() + text[b:]
         else:
             text = _mutate(text, data.draw)
