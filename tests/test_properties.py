@@ -350,7 +350,8 @@ test_scene_json_mutations, test_scene_json_mutations_robust = prop_scene_json_mu
 # --- URDF --------------------------------------------------------------------------------------------
 _ATTR = re.compile(rb'="([^"]*)"')
 URDF_VALUES = [*INTERESTING, "0 0 0", "nan 0 1", "1 1", "-1 2 3", "1e400 0 0", "door", "body", "../x.obj",
-               "/etc/hostname", "handle", "revolute", "prismatic", "floating"]
+               "/etc/hostname", "handle", "revolute", "prismatic", "floating", '1.0" encoding="bogus',
+               '1.0" encoding="utf-16', 'x" name="y', "&amp;", "&bogus;", "<"]
 
 
 @_suite(150, st.data())

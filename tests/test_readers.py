@@ -266,6 +266,7 @@ def test_bad_npz_files_get_clear_errors(tmp_path):
         "version": dict(xyz=XYZ, rgb=np.zeros((3, 3)), format_version=np.array("1")),
         "shape": dict(xyz=XYZ[:, :2], rgb=np.zeros((3, 2))),
         "truth": dict(xyz=XYZ, rgb=np.zeros((3, 3)), truth_part_index=np.zeros(3, np.int32)),
+        "unknown": dict(xyz=XYZ, rgb=np.zeros((3, 3)), xzy=XYZ),
     }
     for name, arrays in cases.items():
         arrays.setdefault("format_version", np.array(1))

@@ -206,6 +206,11 @@ class PointCloud:
             for key in ("format_version", "xyz", "rgb"):
                 if key not in z.files:
                     raise InputFileError(path, f"missing array {key!r}; not a houseditto cloud")
+            known = ("format_version", "kind", "xyz", "rgb", "meta_json", "truth_object_index", "truth_part_index",
+                     "truth_joints_json")
+            unknown = sorted(k for k in z.files if k not in known)
+            if unknown:
+                raise InputFileError(path, f"unknown array(s) {[k[:40] for k in unknown[:5]]}; allowed: {list(known)}")
             version = int(member("format_version", "iu", 0))
             if version != CLOUD_FORMAT_VERSION:
                 raise InputFileError(path, f"format_version {version} is not supported")

@@ -344,7 +344,7 @@ class _Urdf:
 
 
 def read_urdf(path: str | Path, confine_to: str | Path | None = None) -> UrdfDescription:
-    """Parse and validate a URDF file: well-formed XML without entity declarations, one tree of
+    """Parse and validate a URDF file: well-formed UTF-8 XML without entity declarations, one tree of
     uniquely named links and joints, known joint types, finite origins, normalisable joint axes,
     ordered limits, positive masses (the root link may have 0), positive box/sphere/cylinder sizes,
     colours in [0, 1], mesh files that exist. With ``confine_to`` (a folder) every mesh path must lie
@@ -354,11 +354,15 @@ def read_urdf(path: str | Path, confine_to: str | Path | None = None) -> UrdfDes
 
     path = checked_path(path)
     data = read_file_bytes(path, max_bytes=MAX_URDF_BYTES)
-    if b"<!ENTITY" in data.upper() or b"<!DOCTYPE" in data.upper():
+    try:
+        text = data.decode("utf-8").upper()
+    except UnicodeDecodeError:
+        raise InputFileError(path, "not a URDF (not UTF-8 text)") from None
+    if "<!ENTITY" in text or "<!DOCTYPE" in text:
         raise InputFileError(path, "URDF files must not declare a DOCTYPE or entities")
     try:
         root = ET.fromstring(data)
-    except (ET.ParseError, ValueError, RecursionError) as exc:
+    except (ET.ParseError, ValueError, LookupError, RecursionError) as exc:  # LookupError: unknown encoding
         raise InputFileError(path, f"not valid XML ({short(exc, 80)})") from None
     if root.tag != "robot":
         raise InputFileError(path, f"not a URDF (root element <{short(root.tag, 40)}>, expected <robot>)")
