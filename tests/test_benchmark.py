@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from houseditto.eval.benchmark import benchmark_markdown, coverage, tables
+from houseditto.eval.tables import benchmark_markdown, coverage, tables
 from houseditto.eval.scene_match import match_parts, part_errors
 from houseditto.pipeline.scene_model import DiscoveredPart
 from houseditto.types import JointSpec
@@ -109,7 +109,7 @@ def test_resume_key_changes_with_settings_and_weight_contents(tmp_path):
 
 
 def test_target_lines_say_met_or_by_how_much():
-    from houseditto.eval.benchmark import target_lines
+    from houseditto.eval.tables import target_lines
 
     t = {"table1": {"ours": {"precision": 0.75, "prismatic": 0.95, "revolute_30": float("nan")}},
          "table2": {"ours": {"iou": 0.91, "prismatic_axis_deg_mean": 2.5, "revolute_axis_deg_mean": 0.5,

@@ -120,9 +120,12 @@ def test_read_pcd_ascii_and_binary_with_packed_colour(tmp_path):
         c = read_cloud_file(tmp_path / name)
         assert np.allclose(c.xyz, xyz, atol=1e-6), name
         assert np.allclose(c.rgb, [[1.0, 128 / 255, 0.0], [0.0, 0.0, 1.0]], atol=1e-6), name
-    (tmp_path / "c.pcd").write_text(head + "DATA binary_compressed\n")
-    with pytest.raises(InputFileError, match=r"c\.pcd: unsupported PCD DATA"):
+    (tmp_path / "c.pcd").write_text(head + "DATA binary_compressed\n")  # the header, no data
+    with pytest.raises(InputFileError, match=r"c\.pcd: truncated"):
         read_cloud_file(tmp_path / "c.pcd")
+    (tmp_path / "d.pcd").write_text(head + "DATA lzma\n")
+    with pytest.raises(InputFileError, match=r"d\.pcd: .*DATA"):
+        read_cloud_file(tmp_path / "d.pcd")
 
 
 def test_orient_opening_makes_the_observed_motion_positive():

@@ -33,10 +33,12 @@ from houseditto.errors import InputFileError
 from houseditto.io_utils import atomic_save_npz, atomic_write_json, read_json_document
 
 ARTICULATION_FORMAT_VERSION = 1
+JSON_DECIMALS = 6
+"""Decimals kept in ``articulation.json`` (µm, µrad): far below any sensor's resolution, and the file diffs stably."""
 
 
 def _vec(v) -> list[float]:
-    return [round(float(x), 6) for x in v]
+    return [round(float(x), JSON_DECIMALS) for x in v]
 
 
 @dataclass
@@ -58,7 +60,7 @@ class InteractionRecord:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         for k in ("point", "normal", "direction", "contact_before", "contact_after", "axis", "pivot"):
             d[k] = _vec(d[k])
-        d["state"] = round(float(self.state), 6)
+        d["state"] = round(float(self.state), JSON_DECIMALS)
         return d
 
     @classmethod
@@ -93,7 +95,7 @@ class DiscoveredPart:
         lo, hi = self.segment_xyz.min(axis=0), self.segment_xyz.max(axis=0)
         return {"id": self.id, "object_id": self.object_id, "joint_type": self.joint_type,
                 "axis": _vec(self.axis), "pivot": _vec(self.pivot), "range": _vec(self.range),
-                "opened_state": round(float(self.opened_state), 6),
+                "opened_state": round(float(self.opened_state), JSON_DECIMALS),
                 "at_limit": bool(self.at_limit), "source": self.source, "rounds": self.rounds,
                 "segment_points": len(self.segment_xyz), "centre": _vec(self.centre), "extent": _vec(hi - lo),
                 "interactions": [r.to_dict() for r in self.interactions]}
@@ -161,7 +163,7 @@ def near_segments(points: np.ndarray, parts: list[DiscoveredPart], radius_m: flo
     return near
 
 
-def group_objects(parts: list[DiscoveredPart], gap_m: float = 0.05) -> None:
+def group_objects(parts: list[DiscoveredPart], gap_m: float) -> None:
     """Set ``object_id`` in place: parts whose segment boxes come within ``gap_m`` share an object
     (single linkage), numbered in order of their first part."""
     boxes = [(p.segment_xyz.min(axis=0), p.segment_xyz.max(axis=0)) for p in parts]
