@@ -26,17 +26,16 @@ from pathlib import Path
 
 import numpy as np
 
+from houseditto.app import load_affordance
 from houseditto.assets.apartment import split_seed, write_apartment
 from houseditto.assets.scene_spec import load_scene
 from houseditto.eval.hotspot_precision import judge_hotspots, precision
 from houseditto.io_utils import atomic_write_json
 from houseditto.pipeline.affordance_map import predict_affordance
 from houseditto.pipeline.hotspots import NMSConfig, find_hotspots
-from houseditto.pipeline.system import SystemConfig
 from houseditto.pipeline.verifier import find_verified_hotspots
-from houseditto.sim.sensing import scan_scene
+from houseditto.sim.sensing import TRAINING_SCAN, scan_scene
 from houseditto.sim.world import PyBulletWorld
-from houseditto.train.affordance import load_affordance_model
 
 
 def main() -> None:
@@ -46,13 +45,13 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=4, help="val scenes 0..N-1 (≤ 20)")
     ap.add_argument("--out", default="results/affordance_eval.json")
     args = ap.parse_args()
-    models = {Path(m).stem: load_affordance_model(m) for m in args.models}
+    models = {Path(m).stem: load_affordance(m) for m in args.models}
     first = next(iter(models))
     verifier = None
     if args.verifier:
-        from houseditto.train.verifier import load_verifier_model
+        from houseditto.models.verifier import HotspotVerifier
 
-        verifier = load_verifier_model(args.verifier)
+        verifier = HotspotVerifier.from_checkpoint(args.verifier)
     names = [*models, *([f"{first} + {Path(args.verifier).stem}"] if verifier else [])]
     thresholds = (0.5, 0.6, 0.7, 0.8, 0.9)
     per_model = {name: {"outcomes": [], "scores": [], "found": {t: 0 for t in thresholds}, "parts": 0}
@@ -61,7 +60,7 @@ def main() -> None:
     for i in range(args.scenes):
         seed = split_seed("val", i)
         with tempfile.TemporaryDirectory() as tmp, PyBulletWorld(load_scene(write_apartment(seed, tmp))) as world:
-            scan = scan_scene(world, SystemConfig().scan)
+            scan = scan_scene(world, TRAINING_SCAN)
             eyes = np.asarray(scan.meta["viewpoints"])
             judged = {}  # scan point index → outcome (the pull depends on the point and its normal only)
             for name in names:

@@ -31,14 +31,14 @@ from houseditto.assets.scene_spec import load_scene
 from houseditto.data.exploration import CollectConfig, interaction_sample, refinement_sample
 from houseditto.eval.metrics import joint_errors, summarise
 from houseditto.io_utils import atomic_write_json
+from houseditto.models.articulation import ArticulationNet
 from houseditto.pipeline.aggregate import geometric_only
 from houseditto.pipeline.articulation import ArticulationEstimator
 from houseditto.sim.gripper import FloatingBallGripper
 from houseditto.sim.oracle import opening_grasps, part_front_normal
 from houseditto.sim.sensing import observe_object
 from houseditto.sim.world import PyBulletWorld
-from houseditto.train.articulation import load_articulation_model
-from houseditto.train.checkpoint import WEIGHTS_DIR
+from houseditto.weights import packaged
 
 VARIANTS = ("full", "no-heatmap", "screwnet")
 
@@ -80,7 +80,7 @@ def score(est, s) -> dict:
 def methods(model_paths: dict) -> dict:
     out = {}
     for v, path in model_paths.items():
-        model = load_articulation_model(path)
+        model = ArticulationNet.from_checkpoint(path)
         out[f"{v} (network)"] = ArticulationEstimator(model, 1024, geometry=None)
         out[f"{v} + geometry"] = ArticulationEstimator(model, 1024)
     return out
@@ -123,7 +123,7 @@ def point_tradeoff(path, samples) -> list[dict]:
     from houseditto.models.articulation import articulation_loss
 
     torch.set_num_threads(1)
-    model = load_articulation_model(path)
+    model = ArticulationNet.from_checkpoint(path)
     out = []
     for n in (1024, 2048, 4096):
         est = ArticulationEstimator(model, n, geometry=None)
@@ -151,7 +151,7 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=10, help="val apartments 0..N-1")
     ap.add_argument("--parts", type=int, default=6, help="parts per apartment")
     for v in VARIANTS:
-        ap.add_argument(f"--{v}", default=str(WEIGHTS_DIR / f"articulation_{v}.pt"), help=f"{v} weights")
+        ap.add_argument(f"--{v}", default=packaged(f"articulation_{v}.pt"), help=f"{v} weights")
     ap.add_argument("--out", default="results/articulation_eval.json")
     args = ap.parse_args()
     given = {v: getattr(args, v.replace("-", "_")) for v in VARIANTS}

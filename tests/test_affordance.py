@@ -14,8 +14,8 @@ from houseditto.pipeline.affordance_map import BlockConfig, block_centres, predi
 from houseditto.pipeline.hotspots import NMSConfig, point_nms
 from houseditto.scan_io import load_scan, read_ply, write_ply
 from houseditto.train.affordance import average_precision, f1_at
-from houseditto.train.checkpoint import load_checked, save_checkpoint, write_sha256sums
 from houseditto.types import PointCloud
+from houseditto.weights import load_checked, save_checkpoint, write_sha256sums
 
 TINY_NET = AffordanceNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
                                fp_widths=((32,), (16,)), head_width=16)

@@ -71,8 +71,8 @@ def test_eval_runs_scenes_in_two_workers_and_resumes(object_scene_factory, tmp_p
     import time
     from dataclasses import replace
 
+    from houseditto.app import SystemConfig
     from houseditto.eval.benchmark import BenchmarkConfig, run_benchmark
-    from houseditto.pipeline.system import SystemConfig
 
     fast = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=15, patience=8))
     cfg = BenchmarkConfig(system=fast)

@@ -11,9 +11,9 @@ from houseditto.data.mining import MineConfig, load_mined, mine
 from houseditto.data.storage import load_shard
 from houseditto.errors import HousedittoError, InputFileError
 from houseditto.pipeline.hotspots import NMSConfig
-from houseditto.train.checkpoint import WEIGHTS_DIR
+from houseditto.weights import packaged
 
-WEIGHTS = str(WEIGHTS_DIR / "affordance.pt")
+WEIGHTS = packaged("affordance.pt")
 
 
 @pytest.fixture(scope="module")

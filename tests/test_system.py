@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from houseditto.app import SystemConfig, run_recorded, run_scene
 from houseditto.conventions import REVOLUTE, axis_angle_error
 from houseditto.errors import InputFileError
 from houseditto.pipeline.scene_model import SceneModel
-from houseditto.pipeline.system import SystemConfig, run_recorded, run_scene
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
 FAST = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=40, patience=15))

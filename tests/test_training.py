@@ -7,10 +7,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from houseditto.models.affordance import AffordanceNetConfig
-from houseditto.models.articulation import ArticulationNetConfig
-from houseditto.train.affordance import AffordanceTrainConfig, load_affordance_model, train_affordance
-from houseditto.train.articulation import ArticulationTrainConfig, load_articulation_model, train_articulation
+from houseditto.models.affordance import AffordanceNet, AffordanceNetConfig
+from houseditto.models.articulation import ArticulationNet, ArticulationNetConfig
+from houseditto.train.affordance import AffordanceTrainConfig, train_affordance
+from houseditto.train.articulation import ArticulationTrainConfig, train_articulation
 
 TINY_AFF = AffordanceNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
                                fp_widths=((32,), (16,)), head_width=16)
@@ -28,7 +28,7 @@ def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
     resumed = train_affordance(replace(cfg, epochs=2), progress=False)
     assert [h["epoch"] for h in resumed] == [1, 2] and json.dumps(resumed[0]) == json.dumps(first[0])
     assert json.loads((tmp_path / "run" / "history.json").read_text())[-1]["epoch"] == 2
-    model = load_affordance_model(tmp_path / "run" / "best.pt")
+    model = AffordanceNet.from_checkpoint(tmp_path / "run" / "best.pt")
     assert sum(p.numel() for p in model.parameters()) > 0
     assert 0.0 <= resumed[-1]["val_ap"] <= 1.0 and np.isfinite(resumed[-1]["train_loss"])
 
@@ -40,15 +40,16 @@ def test_articulation_training_runs_and_validates(dataset, tmp_path):
     (h,) = train_articulation(cfg, progress=False)
     assert np.isfinite(h["train_loss"]) and 0.0 <= h["net_iou"] <= 1.0
     assert h["net_n"] == 2 and np.isfinite(h["net_type_acc"])
-    model = load_articulation_model(tmp_path / "art" / "best.pt")
+    model = ArticulationNet.from_checkpoint(tmp_path / "art" / "best.pt")
     assert model.cfg.variant == "full"
 
 
 def test_shipped_checkpoints_are_half_precision_checksummed_and_resumable(dataset, tmp_path):
     import torch
 
-    from houseditto.train.checkpoint import load_checkpoint, ship_checkpoint, write_sha256sums
+    from houseditto.train.checkpoint import ship_checkpoint
     from houseditto.train.loop import resume
+    from houseditto.weights import load_checkpoint, write_sha256sums
 
     root, _, _ = dataset
     cfg = ArticulationTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "art"), epochs=1,
@@ -61,7 +62,8 @@ def test_shipped_checkpoints_are_half_precision_checksummed_and_resumable(datase
     write_sha256sums(ship)
     assert all(v.dtype == torch.float16 for v in load_checkpoint(ship / "a.pt")["model"].values()
                if v.is_floating_point())
-    full, half = load_articulation_model(tmp_path / "art" / "best.pt"), load_articulation_model(ship / "a.pt")
+    full = ArticulationNet.from_checkpoint(tmp_path / "art" / "best.pt")
+    half = ArticulationNet.from_checkpoint(ship / "a.pt")
     x, c = torch.rand(1, 256, 6), torch.zeros(1, 3)
     with torch.no_grad():
         assert torch.allclose(full(x, x, c, c)["seg_before"], half(x, x, c, c)["seg_before"], atol=2e-2)

@@ -13,9 +13,9 @@ from conftest import TINY, one_room_seeds
 from houseditto.errors import HousedittoError, InputFileError
 from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.verifier import CropConfig, crop_hotspot, hotspot_frame, verifier_inputs
-from houseditto.train.checkpoint import WEIGHTS_DIR
+from houseditto.weights import packaged
 
-WEIGHTS = str(WEIGHTS_DIR / "affordance.pt")
+WEIGHTS = packaged("affordance.pt")
 
 
 def test_hotspot_frame_faces_out_of_the_surface_and_keeps_gravity():
@@ -154,9 +154,10 @@ def test_verifier_data_resumes_and_refuses_another_config(verifier_data, tmp_pat
 
 def test_verifier_trains_resumes_and_verifies(verifier_data, tmp_path):
     from houseditto.data.verifier_data import VerifierCrops
+    from houseditto.models.verifier import HotspotVerifier
     from houseditto.pipeline.verifier import verified_hotspots
     from houseditto.train.checkpoint import ship_checkpoint
-    from houseditto.train.verifier import VerifierTrainConfig, load_verifier_model, train_verifier
+    from houseditto.train.verifier import VerifierTrainConfig, train_verifier
 
     out = verifier_data[0]
     ds = VerifierCrops(out, n_points=256, augment=True, seed=3)
@@ -171,7 +172,7 @@ def test_verifier_trains_resumes_and_verifies(verifier_data, tmp_path):
     again = train_verifier(cfg, progress=False)  # finished: a rerun resumes, trains nothing
     assert [e["train_loss"] for e in again] == [e["train_loss"] for e in h]
     ship_checkpoint(tmp_path / "run" / "best.pt", tmp_path / "verifier.pt")
-    model = load_verifier_model(tmp_path / "verifier.pt")
+    model = HotspotVerifier.from_checkpoint(tmp_path / "verifier.pt")
     xyz, rgb = _wall_with_step()
     cands = [Hotspot(np.array([0.0, y, 1.0]), np.array([1.0, 0.0, 0.0]), 0.9 - 0.1 * k, k)
              for k, y in enumerate((-0.6, -0.2, 0.2, 0.6))]

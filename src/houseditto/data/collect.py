@@ -23,9 +23,14 @@ from houseditto.io_utils import atomic_write_json
 
 @dataclass(frozen=True)
 class SceneOutcome:
+    """What a worker reports for one scene."""
+
     seed: int
+    """The scene's seed."""
     ok: bool
+    """Whether its shard was written."""
     message: str = ""
+    """A one-line summary, or why it failed."""
 
 
 def collect_one(root: str, seed: int, cfg: CollectConfig) -> SceneOutcome:

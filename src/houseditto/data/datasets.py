@@ -23,8 +23,11 @@ class Augment:
     ``dropout``: up to this fraction of points dropped before resampling."""
 
     rotate_z: bool = True
+    """Rotate each sample by a uniform yaw in ±π about world z."""
     jitter_m: float = 0.003
+    """σ of the per-point position noise (m, clipped at 3σ)."""
     dropout: float = 0.2
+    """Up to this fraction of points is dropped before resampling."""
 
 
 NO_AUGMENT = Augment(rotate_z=False, jitter_m=0.0, dropout=0.0)

@@ -19,7 +19,7 @@ import numpy as np
 
 from houseditto.conventions import MOVED_PRISMATIC_M, MOVED_REVOLUTE_RAD, closest_point_on_line, unit
 from houseditto.sim.gripper import FloatingBallGripper, PullConfig, pull_directions
-from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object, scan_scene
+from houseditto.sim.sensing import TRAINING_SCAN, ObserveConfig, ScanConfig, observe_object, scan_scene
 
 DIRECTIONS = ("backward", "left", "right")
 
@@ -37,18 +37,31 @@ class CollectConfig:
     """
 
     tries: int = 250
+    """Interaction points tried per scene."""
     movable_fraction: float = 0.5
+    """Share of the tries sampled on movable parts."""
     structure_fraction: float = 0.15
+    """Share of the tries sampled on walls and floor (the rest: static furniture)."""
     directions: tuple[str, ...] = DIRECTIONS
+    """Pull directions tried from the same start state (``backward``, ``left``, ``right``)."""
     pull_m: float = 0.3
+    """Contact path length of each pull (m)."""
     revolute_deg: float = float(np.rad2deg(MOVED_REVOLUTE_RAD))
+    """A revolute part turned more than this counts as moved (deg)."""
     prismatic_m: float = MOVED_PRISMATIC_M
+    """A prismatic part slid more than this counts as moved (m)."""
     max_parts: int = 6
+    """Moved parts per scene that get articulation samples."""
     refine_m: tuple[float, float] = (0.05, 0.4)
+    """Range of the refinement pull's length (m), drawn uniformly."""
     close_prob: float = 0.25
+    """Probability that a refinement pull closes the part instead of opening it further."""
     max_points: int = 4096
-    scan: ScanConfig = field(default_factory=lambda: ScanConfig(width=320, height=240, voxel_m=0.025))
+    """Observation clouds of articulation samples are subsampled to this many points."""
+    scan: ScanConfig = field(default_factory=lambda: TRAINING_SCAN)
+    """How each scene is scanned (the training scan preset)."""
     observe: ObserveConfig = field(default_factory=ObserveConfig)
+    """How each part is observed before and after a pull."""
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -31,16 +31,21 @@ from houseditto.data.storage import done_seeds, load_shard, read_manifest, shard
 from houseditto.errors import InputFileError
 from houseditto.io_utils import atomic_save_npz, atomic_write_json
 from houseditto.pipeline.hotspots import NMSConfig
+from houseditto.weights import packaged
 
 
 @dataclass(frozen=True)
 class MineConfig:
-    """Where the hard examples come from: the ``weights`` whose hotspots are tried, and their NMS."""
+    """Where the hard examples come from."""
 
     data: str
-    weights: str
+    """A dataset folder written by ``houseditto collect`` whose stored scans are mined."""
+    weights: str = packaged("affordance.pt")
+    """The affordance weights whose hotspots are tried (default: the shipped model)."""
     nms: NMSConfig = field(default_factory=NMSConfig)
+    """Point NMS that turns the model's map into hotspots."""
     threads: int = 1
+    """Torch threads per worker process."""
 
 
 def collect_config_of(data_root: str | Path):
@@ -48,7 +53,7 @@ def collect_config_of(data_root: str | Path):
     distance, directions, thresholds and scan cameras), read from its ``config.json``."""
     from houseditto.data.exploration import CollectConfig
     from houseditto.sim.sensing import ScanConfig
-    from houseditto.train.checkpoint import config_from_dict
+    from houseditto.weights import config_from_dict
 
     path = Path(data_root) / "config.json"
     try:
@@ -62,9 +67,9 @@ def collect_config_of(data_root: str | Path):
 @cache
 def cached_affordance_model(path: str):
     """The affordance model at ``path``, loaded (and checksummed) once per worker process."""
-    from houseditto.train.affordance import load_affordance_model
+    from houseditto.models.affordance import AffordanceNet
 
-    return load_affordance_model(path)
+    return AffordanceNet.from_checkpoint(path)
 
 
 def mine_scene(seed: int, cfg: MineConfig) -> dict:
@@ -141,10 +146,10 @@ def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers:
     """Mine the dataset's scenes (``scenes``: positions in its shard list; default all) into ``out``,
     resumably; returns the totals ``{"scenes", "hotspots", "positives", "failed"}``."""
     from houseditto.data.datasets import dataset_seeds
-    from houseditto.train.affordance import load_affordance_model
-    from houseditto.train.checkpoint import sha256_of
+    from houseditto.models.affordance import AffordanceNet
+    from houseditto.weights import sha256_of
 
-    load_affordance_model(cfg.weights)  # a missing, corrupt or mismatched file fails here, once
+    AffordanceNet.from_checkpoint(cfg.weights)  # a missing, corrupt or mismatched file fails here, once
     root = Path(out)
     seeds = dataset_seeds(cfg.data)
     seeds = seeds if scenes is None else seeds[scenes.start:scenes.stop]

@@ -29,26 +29,28 @@ from houseditto.data.storage import done_seeds, shard_stem
 from houseditto.errors import InputFileError
 from houseditto.pipeline.hotspots import NMSConfig
 from houseditto.pipeline.verifier import CROP_CHANNELS, CropConfig
-from houseditto.sim.sensing import ScanConfig
-
-
-def _system_scan():
-    from houseditto.pipeline.system import SystemConfig
-
-    return SystemConfig().scan
+from houseditto.sim.sensing import TRAINING_SCAN, ScanConfig
+from houseditto.weights import packaged
 
 
 @dataclass(frozen=True)
 class VerifierDataConfig:
-    """``weights``: the affordance net whose hotspots are tried; ``scan``: as ``houseditto run`` scans."""
+    """What the verifier's data is made of (saved in the folder's ``config.json``)."""
 
-    weights: str
+    weights: str = packaged("affordance.pt")
+    """The affordance net whose hotspots are tried (default: the shipped model)."""
     candidates: int = 300
+    """Best point-NMS hotspots pulled per scene."""
     store_points: int = 2048
+    """Each window is thinned to at most this many points for storage."""
     nms: NMSConfig = field(default_factory=NMSConfig)
-    crop: CropConfig = field(default_factory=CropConfig)
-    scan: ScanConfig = field(default_factory=_system_scan)
+    """Point NMS on the affordance map (its ``max_hotspots`` is replaced by ``candidates``)."""
+    crop: CropConfig = field(default_factory=lambda: CropConfig(voxel_m=TRAINING_SCAN.voxel_m))
+    """The window stored around each hotspot (the scan thinned to the training voxel first)."""
+    scan: ScanConfig = field(default_factory=lambda: TRAINING_SCAN)
+    """How each scene is scanned: as ``houseditto run`` scans (the training scan preset)."""
     threads: int = 1
+    """Torch threads per worker process."""
 
 
 def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
@@ -102,10 +104,10 @@ def _collect_one(root: str, seed: int, cfg: VerifierDataConfig) -> SceneOutcome:
 def collect_verifier_data(out: str | Path, split: str, seeds: list[int], cfg: VerifierDataConfig,
                           workers: int = 2, progress: bool = True) -> dict:
     """Collect ``seeds`` into ``out``, resumably; returns ``{"scenes", "hotspots", "positives", "failed"}``."""
-    from houseditto.train.affordance import load_affordance_model
-    from houseditto.train.checkpoint import sha256_of
+    from houseditto.models.affordance import AffordanceNet
+    from houseditto.weights import sha256_of
 
-    load_affordance_model(cfg.weights)  # a missing, corrupt or mismatched file fails here, once
+    AffordanceNet.from_checkpoint(cfg.weights)  # a missing, corrupt or mismatched file fails here, once
     root = Path(out)
     config = {"split": split, "weights": Path(cfg.weights).name, "weights_sha256": sha256_of(cfg.weights),
               **{k: v for k, v in asdict(cfg).items() if k not in ("weights", "threads")}}

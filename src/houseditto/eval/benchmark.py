@@ -29,19 +29,25 @@ from pathlib import Path
 
 import numpy as np
 
+from houseditto.app import SystemConfig
 from houseditto.conventions import MOVED_PRISMATIC_M, MOVED_REVOLUTE_RAD
 from houseditto.eval.metrics import joint_errors, summarise
 from houseditto.io_utils import atomic_write_json
-from houseditto.pipeline.system import SystemConfig
-from houseditto.train.checkpoint import WEIGHTS_DIR
+from houseditto.weights import packaged
 
 
 @dataclass(frozen=True)
 class BenchmarkConfig:
+    """The benchmark's system and the weights of its baselines and ablations."""
+
     system: SystemConfig = field(default_factory=SystemConfig)
-    annotation_weights: str = str(WEIGHTS_DIR / "affordance_annotation.pt")
-    screwnet_weights: str = str(WEIGHTS_DIR / "articulation_screwnet.pt")
-    no_heatmap_weights: str = str(WEIGHTS_DIR / "articulation_no-heatmap.pt")
+    """The system under test ("ours"), run on every scene."""
+    annotation_weights: str = packaged("affordance_annotation.pt")
+    """Affordance weights trained on annotation labels (the 3D AffordanceNet-style baseline)."""
+    screwnet_weights: str = packaged("articulation_screwnet.pt")
+    """Articulation weights of the ScrewNet-style baseline."""
+    no_heatmap_weights: str = packaged("articulation_no-heatmap.pt")
+    """Articulation weights of the w/o-heatmaps ablation."""
 
 
 class RecordingRobot:
@@ -111,11 +117,10 @@ def score_interaction(est, truth, before, after) -> dict:
 
 def model_hotspots(scan, weights: str, cfg: BenchmarkConfig, verifier=None) -> list:
     """An affordance model's NMS hotspots on ``scan`` (with ``verifier``: those its second look keeps)."""
+    from houseditto.app import load_affordance, scene_hotspots
     from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.system import scene_hotspots
-    from houseditto.train.affordance import load_affordance_model
 
-    scores = predict_affordance(load_affordance_model(weights), scan, cfg.system.block)
+    scores = predict_affordance(load_affordance(weights), scan, cfg.system.block)
     return scene_hotspots(scan, scores, cfg.system, verifier)
 
 
@@ -147,14 +152,12 @@ def hotspot_pulls(robot, hotspots, cfg: BenchmarkConfig, n_tries: int) -> dict:
 
 def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     """Everything the tables need from one scene (see module docstring)."""
+    from houseditto.app import load_estimator, load_verifier
     from houseditto.assets.scene_spec import load_scene
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.aggregate import geometric_only
-    from houseditto.pipeline.articulation import ArticulationEstimator
     from houseditto.pipeline.explore import explore_hotspots
     from houseditto.pipeline.robot import SimRobot
-    from houseditto.pipeline.system import load_estimator, load_verifier
-    from houseditto.train.articulation import load_articulation_model
 
     s = cfg.system
     t0 = time.perf_counter()
@@ -180,9 +183,8 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         n = max(log.tried, 1)
         annotation = hotspot_pulls(sim, model_hotspots(scan, cfg.annotation_weights, cfg), cfg, n)
         own = hotspot_pulls(sim, hotspots, cfg, n)
-        methods = {"ScrewNet-style": ArticulationEstimator(load_articulation_model(cfg.screwnet_weights), s.n_points),
-                   "ours w/o heatmaps": ArticulationEstimator(load_articulation_model(cfg.no_heatmap_weights),
-                                                              s.n_points)}
+        methods = {"ScrewNet-style": load_estimator(s, cfg.screwnet_weights, geometry=True),
+                   "ours w/o heatmaps": load_estimator(s, cfg.no_heatmap_weights, geometry=True)}
         rows: dict[str, list] = {k: [] for k in (*methods, "ours w/o refinement", "classical geometric fit",
                                                  "ours, every round")}
         for e in episodes:
@@ -380,7 +382,7 @@ def config_digest(cfg: BenchmarkConfig) -> str:
     import hashlib
     from dataclasses import asdict
 
-    from houseditto.train.checkpoint import sha256_of
+    from houseditto.weights import sha256_of
 
     text = json.dumps(asdict(cfg), sort_keys=True, default=str)
     files = sorted({v for v in _strings(asdict(cfg)) if v.endswith(".pt") and Path(v).is_file()})

@@ -13,6 +13,7 @@ import torch
 from torch import nn
 
 from houseditto.models.pointnet2 import PointNet2Seg, SharedMLP
+from houseditto.sim.sensing import TRAINING_SCAN
 
 
 @dataclass(frozen=True)
@@ -29,18 +30,46 @@ class AffordanceNetConfig:
         (32, (0.2, 0.4), (16, 32), ((128, 128, 192), (128, 128, 192))),
         (8, (0.4, 0.8), (8, 8), ((192, 192, 256), (192, 192, 256))),
     )
+    """Set-abstraction levels, coarsest last: (centroids, ball radii in m of the block frame,
+    neighbours per ball, MLP widths per ball)."""
     fp_widths: tuple = ((256, 256), (256, 128), (128, 128), (128, 128))
+    """MLP widths of each feature-propagation (upsampling) stage, coarsest first."""
     head_width: int = 64
+    """Width of the per-point head before the logit."""
     dropout: float = 0.3
+    """Dropout probability in the head (training only)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class AffordanceInputs:
+    """What the network was trained to see; stored in its checkpoint's config and read back at run time
+    (:meth:`AffordanceNet.from_checkpoint`), so the scene-wide map tiles the scan the same way."""
+
+    n_points: int = 2048
+    """Points drawn from each block (with repeats when a block has fewer)."""
+    block_m: float = 1.5
+    """Side of the square block columns in x, y (m, world frame)."""
+    voxel_m: float = TRAINING_SCAN.voxel_m
+    """Voxel size (m) the training scans were downsampled to; a scan is thinned to it first."""
+
+    @classmethod
+    def from_config(cls, config: dict) -> AffordanceInputs:
+        """The inputs named in a stored training config (missing keys: the defaults above)."""
+        from houseditto.weights import config_from_dict
+
+        return config_from_dict(cls, config)
+
+
 class AffordanceNet(nn.Module):
-    def __init__(self, cfg: AffordanceNetConfig = AffordanceNetConfig()):
+    """``inputs``: what the net was trained to see (defaults for a fresh, untrained net)."""
+
+    def __init__(self, cfg: AffordanceNetConfig = AffordanceNetConfig(), inputs: AffordanceInputs | None = None):
         super().__init__()
         self.cfg = cfg
+        self.inputs = inputs or AffordanceInputs()
         levels = [(m, list(r), list(k), [list(w) for w in ws]) for m, r, k, ws in cfg.levels]
         self.backbone = PointNet2Seg(4, levels, [list(w) for w in cfg.fp_widths])
         self.head = nn.Sequential(SharedMLP([self.backbone.out_ch, cfg.head_width]), nn.Dropout(cfg.dropout),
@@ -52,6 +81,18 @@ class AffordanceNet(nn.Module):
         feats = torch.cat([points[..., 3:6], points[..., 2:3]], -1)
         h = self.backbone(xyz, feats)
         return self.head(h).squeeze(-1)
+
+    @classmethod
+    def from_checkpoint(cls, path) -> AffordanceNet:
+        """The net in eval mode from an ``"affordance"`` checkpoint (checksummed when a
+        ``SHA256SUMS`` sits beside it), architecture and inputs from its stored config."""
+        from houseditto.weights import config_from_dict, load_model
+
+        ck = load_model(path, "affordance")
+        model = cls(config_from_dict(AffordanceNetConfig, ck.config.get("net", {})),
+                    AffordanceInputs.from_config(ck.config))
+        model.load_state_dict(ck.state)
+        return model.eval()
 
 
 INFERRED_NEGATIVE = 2

@@ -31,18 +31,41 @@ SIGMA_BEFORE_M, SIGMA_AFTER_M = 0.05, 0.10
 
 @dataclass(frozen=True)
 class ArticulationNetConfig:
+    """Architecture of the articulation net (see the module docstring)."""
+
     variant: str = "full"
+    """One of :data:`VARIANTS`: ``full``, ``no-heatmap`` (heat channel zeroed) or ``screwnet`` (one global screw)."""
     levels: tuple = (
         (256, (0.05, 0.1), (16, 32), ((32, 32, 64), (32, 48, 64))),
         (64, (0.15, 0.3), (16, 32), ((64, 96, 128), (64, 96, 128))),
         (16, (0.4, 0.8), (16, 16), ((128, 192, 256), (128, 192, 256))),
     )
+    """Set-abstraction levels of the siamese encoder: (centroids, ball radii in m of the sample's
+    object frame, neighbours per ball, MLP widths per ball)."""
     fp_widths: tuple = ((256, 256), (256, 128), (128, 128))
+    """MLP widths of each feature-propagation stage, coarsest first."""
     attention_heads: int = 4
+    """Heads of the cross-attention that fuses the before and after coarsest point sets."""
     head_width: int = 64
+    """Width of the dense prediction heads."""
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+@dataclass(frozen=True)
+class ArticulationInputs:
+    """What the net was trained to see; stored in its checkpoint's config and read back at run time."""
+
+    n_points: int = 1024
+    """Points drawn from each observation cloud (before and after alike)."""
+
+    @classmethod
+    def from_config(cls, config: dict) -> ArticulationInputs:
+        """The inputs named in a stored training config (missing keys: the defaults above)."""
+        from houseditto.weights import config_from_dict
+
+        return config_from_dict(cls, config)
 
 
 def contact_heatmap(xyz: torch.Tensor, contact: torch.Tensor, sigma: float) -> torch.Tensor:
@@ -52,11 +75,14 @@ def contact_heatmap(xyz: torch.Tensor, contact: torch.Tensor, sigma: float) -> t
 
 
 class ArticulationNet(nn.Module):
-    def __init__(self, cfg: ArticulationNetConfig = ArticulationNetConfig()):
+    """``inputs``: what the net was trained to see (defaults for a fresh, untrained net)."""
+
+    def __init__(self, cfg: ArticulationNetConfig = ArticulationNetConfig(), inputs: ArticulationInputs | None = None):
         super().__init__()
         if cfg.variant not in VARIANTS:
             raise ValueError(f"unknown variant {cfg.variant!r}; choose from {', '.join(VARIANTS)}")
         self.cfg = cfg
+        self.inputs = inputs or ArticulationInputs()
         in_ch = 4  # rgb + contact heatmap
         self.sa = nn.ModuleList()
         ch, skips = in_ch, [in_ch]
@@ -120,6 +146,18 @@ class ArticulationNet(nn.Module):
             j = self.joint_head(hb)
             out.update(type_logits=j[..., :2], axis=j[..., 2:5], offset=j[..., 5:8], state=j[..., 8])
         return out
+
+    @classmethod
+    def from_checkpoint(cls, path) -> ArticulationNet:
+        """The net in eval mode from an ``"articulation"`` checkpoint (checksummed when a
+        ``SHA256SUMS`` sits beside it), architecture and inputs from its stored config."""
+        from houseditto.weights import config_from_dict, load_model
+
+        ck = load_model(path, "articulation")
+        model = cls(config_from_dict(ArticulationNetConfig, ck.config.get("net", {})),
+                    ArticulationInputs.from_config(ck.config))
+        model.load_state_dict(ck.state)
+        return model.eval()
 
 
 def canonical_labels(batch: dict) -> dict:

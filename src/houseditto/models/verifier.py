@@ -15,6 +15,7 @@ import torch
 from torch import nn
 
 from houseditto.models.pointnet2 import SetAbstractionMSG, SharedMLP
+from houseditto.sim.sensing import TRAINING_SCAN
 
 
 @dataclass(frozen=True)
@@ -27,19 +28,46 @@ class VerifierNetConfig:
         (128, (0.05, 0.1), (16, 32), ((16, 16, 32), (32, 32, 64))),
         (64, (0.15, 0.3), (16, 32), ((64, 64, 128), (64, 96, 128))),
     )
+    """Set-abstraction levels: (centroids, ball radii in m of the hotspot frame, neighbours per
+    ball, MLP widths per ball)."""
     global_widths: tuple = (256, 512)
+    """MLP widths of the global set abstraction (max-pooled into one vector)."""
     centre_m: float = 0.1
+    """First-level centroids within this distance of the hotspot (m) form the centre feature."""
     head_widths: tuple = (256, 64)
+    """Hidden widths of the classification head."""
     dropout: float = 0.3
+    """Dropout probability after each hidden layer of the head (training only)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class VerifierInputs:
+    """What the verifier was trained to see; stored in its checkpoint's config and read back at run
+    time (:meth:`HotspotVerifier.from_checkpoint`)."""
+
+    n_points: int = 1024
+    """Points drawn from each hotspot window (with repeats when the window has fewer)."""
+    voxel_m: float = TRAINING_SCAN.voxel_m
+    """Voxel size (m) the scan is thinned to before cropping (the training scans' voxel)."""
+
+    @classmethod
+    def from_config(cls, config: dict) -> VerifierInputs:
+        """The inputs named in a stored training config (missing keys: the defaults above)."""
+        from houseditto.weights import config_from_dict
+
+        return config_from_dict(cls, config)
+
+
 class HotspotVerifier(nn.Module):
-    def __init__(self, cfg: VerifierNetConfig = VerifierNetConfig()):
+    """``inputs``: what the verifier was trained to see (defaults for a fresh, untrained net)."""
+
+    def __init__(self, cfg: VerifierNetConfig = VerifierNetConfig(), inputs: VerifierInputs | None = None):
         super().__init__()
         self.cfg = cfg
+        self.inputs = inputs or VerifierInputs()
         self.sa = nn.ModuleList()
         ch = 4
         for m, radii, ks, widths in cfg.levels:
@@ -67,3 +95,15 @@ class HotspotVerifier(nn.Module):
         near = (xyz1.norm(dim=-1) <= self.cfg.centre_m)[..., None]  # first-level centroids at the hotspot
         centre = torch.where(near, f1, torch.zeros_like(f1)).max(1).values
         return self.head(torch.cat([g, centre, normal_z[:, None]], -1)).squeeze(-1)
+
+    @classmethod
+    def from_checkpoint(cls, path) -> HotspotVerifier:
+        """The verifier in eval mode from a ``"verifier"`` checkpoint (checksummed when a
+        ``SHA256SUMS`` sits beside it), architecture and inputs from its stored config."""
+        from houseditto.weights import config_from_dict, load_model
+
+        ck = load_model(path, "verifier")
+        model = cls(config_from_dict(VerifierNetConfig, ck.config.get("net", {})),
+                    VerifierInputs.from_config(ck.config))
+        model.load_state_dict(ck.state)
+        return model.eval()

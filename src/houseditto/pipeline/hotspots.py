@@ -16,13 +16,20 @@ import numpy as np
 from houseditto.io_utils import atomic_write_json
 
 HOTSPOTS_FORMAT_VERSION = 1
+JSON_DIGITS = 5
+"""Decimals kept for coordinates and scores in ``hotspots.json`` (10 µm, far below the scan's voxel)."""
 
 
 @dataclass(frozen=True)
 class NMSConfig:
+    """Point non-maximum suppression on an affordance map."""
+
     min_score: float = 0.5
+    """Points scoring below this are never hotspots (the reference's threshold)."""
     radius_m: float = 0.15
+    """Every point within this of a kept hotspot is suppressed (m)."""
     max_hotspots: int = 200
+    """Stop after keeping this many hotspots."""
 
 
 @dataclass(frozen=True)
@@ -71,8 +78,9 @@ def save_hotspots(path: str | Path, hotspots: list[Hotspot], source: str, cfg: N
         "format_version": HOTSPOTS_FORMAT_VERSION, "units": "m", "frame": "world, z up", "source": source,
         "nms": {"min_score": cfg.min_score, "radius_m": cfg.radius_m},
         "score": "verifier" if verifier else "affordance", "verifier": verifier and Path(verifier).name,
-        "hotspots": [{"point": [round(float(v), 5) for v in h.point], "normal": [round(float(v), 5) for v in h.normal],
-                      "score": round(h.score, 5), "index": h.index} for h in hotspots]})
+        "hotspots": [{"point": [round(float(v), JSON_DIGITS) for v in h.point],
+                      "normal": [round(float(v), JSON_DIGITS) for v in h.normal],
+                      "score": round(h.score, JSON_DIGITS), "index": h.index} for h in hotspots]})
 
 
 def load_hotspots(path: str | Path) -> list[Hotspot]:

@@ -15,39 +15,67 @@ frame (m), rgb in [0, 1], height above the floor (m).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from houseditto.pipeline.hotspots import NMSConfig
 
 CROP_CHANNELS = 7
 
 
 @dataclass(frozen=True)
 class CropConfig:
-    """The window (m, hotspot frame) and the points drawn from it; ``voxel_m``: the scan is thinned to
-    this first (the training scans' voxel), so that a denser scan, e.g. a user's, looks the same."""
+    """The window around a hotspot (m, hotspot frame) and the points drawn from it. ``voxel_m`` and
+    ``n_points`` are the verifier's own (its checkpoint's training config,
+    :class:`~houseditto.models.verifier.VerifierInputs`) unless set here."""
 
     half_m: float = 0.5
+    """Half-extent of the window along the frame's y and z (m)."""
     depth_m: tuple[float, float] = (-0.4, 0.25)
-    n_points: int = 1024
-    voxel_m: float = 0.025
+    """Extent of the window along the frame's x, behind (negative) and in front of the surface (m)."""
+    n_points: int | None = None
+    """Points drawn from each window; ``None``: the verifier's training count."""
+    voxel_m: float | None = None
+    """The scan is thinned to this first (m), so that a denser scan, e.g. a user's, looks the same;
+    ``None``: the verifier's training voxel."""
+    facing_up_below: float = 0.3
+    """A hotspot whose normal has a horizontal part shorter than this faces up or down; its frame's
+    +x then points to the nearest camera."""
+
+    def for_model(self, model=None) -> CropConfig:
+        """This config with ``n_points`` and ``voxel_m`` filled from ``model.inputs`` (a fresh
+        :class:`~houseditto.models.verifier.VerifierInputs` when there is no model or it has none)."""
+        inputs = getattr(model, "inputs", None)
+        if inputs is None:
+            from houseditto.models.verifier import VerifierInputs
+
+            inputs = VerifierInputs()
+        return replace(self, n_points=self.n_points or inputs.n_points, voxel_m=self.voxel_m or inputs.voxel_m)
 
 
 @dataclass(frozen=True)
 class VerifyConfig:
-    """``candidates``: affordance NMS hotspots looked at again (at least the NMS's ``max_hotspots``:
-    the system's loop looks at all its 1000); kept are those the verifier scores ≥ ``min_score``,
-    best first, at most ``max_hotspots``."""
+    """The second look at the affordance map's hotspots."""
 
     candidates: int = 400
+    """Affordance NMS hotspots looked at again (at least the NMS's ``max_hotspots``: the system's
+    loop looks at all its 1000)."""
     min_score: float = 0.5
-    crop: CropConfig = CropConfig()
+    """Kept are the candidates the verifier scores at least this, best first, at most the NMS's ``max_hotspots``."""
+    crop: CropConfig = field(default_factory=CropConfig)
+    """The window each candidate is seen through."""
+    batch_size: int = 32
+    """Windows per network call."""
+    seed: int = 0
+    """Seed of the point sampling within the windows."""
 
 
-def hotspot_frame(point: np.ndarray, normal: np.ndarray, eyes: np.ndarray) -> np.ndarray:
+def hotspot_frame(point: np.ndarray, normal: np.ndarray, eyes: np.ndarray,
+                  cfg: CropConfig = CropConfig()) -> np.ndarray:
     """(3, 3) rotation whose rows are the hotspot frame's x, y, z axes in world coordinates."""
     x = np.array([normal[0], normal[1], 0.0], np.float64)
-    if np.linalg.norm(x) < 0.3:  # facing up or down: look from the nearest camera's side
+    if np.linalg.norm(x) < cfg.facing_up_below:  # facing up or down: look from the nearest camera's side
         near = eyes[np.argmin(np.linalg.norm(eyes - point, axis=1))] if len(eyes) else point + np.array([1.0, 0, 0])
         x = np.array([near[0] - point[0], near[1] - point[1], 0.0])
         if np.linalg.norm(x) < 1e-6:
@@ -62,12 +90,12 @@ def crop_hotspot(tree, xyz: np.ndarray, rgb: np.ndarray, point: np.ndarray, norm
     """(M, 7) float32: every scan point in the hotspot's window (``tree``: a cKDTree of ``xyz``)."""
     reach = float(np.linalg.norm([cfg.half_m, cfg.half_m, max(abs(d) for d in cfg.depth_m)]))
     near = np.asarray(tree.query_ball_point(point, reach), np.int64)
-    rot = hotspot_frame(np.asarray(point, np.float64), np.asarray(normal, np.float64), eyes)
+    rot = hotspot_frame(np.asarray(point, np.float64), np.asarray(normal, np.float64), eyes, cfg)
     local = (xyz[near] - point) @ rot.T
     inside = ((local[:, 0] >= cfg.depth_m[0]) & (local[:, 0] <= cfg.depth_m[1])
               & (np.abs(local[:, 1]) <= cfg.half_m) & (np.abs(local[:, 2]) <= cfg.half_m))
     near, local = near[inside], local[inside]
-    return np.concatenate([local, rgb[near], xyz[near, 2:3]], 1).astype(np.float32)
+    return np.concatenate([local, rgb[near], xyz[near, 2:]], 1).astype(np.float32)
 
 
 def sample_crop(crop: np.ndarray, n_points: int, rng: np.random.Generator) -> np.ndarray:
@@ -85,6 +113,7 @@ def hotspot_windows(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray
     from houseditto.sim.camera import voxel_downsample
     from houseditto.types import PointCloud
 
+    cfg = cfg.for_model()
     vox = voxel_downsample(PointCloud(xyz, rgb), cfg.voxel_m)
     tree = cKDTree(vox.xyz)
     return [crop_hotspot(tree, vox.xyz, vox.rgb, h.point, h.normal, eyes, cfg) for h in hotspots]
@@ -93,6 +122,7 @@ def hotspot_windows(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray
 def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig,
                     seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Network inputs for ``hotspots``: crops (H, n_points, 7) and the normals' z in the frame (H,)."""
+    cfg = cfg.for_model()
     rng = np.random.default_rng(seed)
     crops = [sample_crop(c, cfg.n_points, rng) for c in hotspot_windows(xyz, rgb, hotspots, eyes, cfg)]
     crops = np.stack(crops) if crops else np.zeros((0, cfg.n_points, CROP_CHANNELS), np.float32)
@@ -100,11 +130,13 @@ def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray
 
 
 def verify_scores(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray,
-                  cfg: VerifyConfig = VerifyConfig(), batch_size: int = 32) -> np.ndarray:
-    """(H,) probability, per hotspot, that pulling there moves a part (the verifier's second look)."""
+                  cfg: VerifyConfig = VerifyConfig()) -> np.ndarray:
+    """(H,) probability, per hotspot, that pulling there moves a part (the verifier's second look);
+    the window's unset fields are the model's (:meth:`CropConfig.for_model`)."""
     import torch
 
-    crops, nz = verifier_inputs(xyz, rgb, hotspots, eyes, cfg.crop)
+    batch_size = cfg.batch_size
+    crops, nz = verifier_inputs(xyz, rgb, hotspots, eyes, cfg.crop.for_model(model), cfg.seed)
     model.eval()
     out = []
     with torch.no_grad():
@@ -115,11 +147,9 @@ def verify_scores(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.nd
 
 
 def verified_hotspots(model, xyz: np.ndarray, rgb: np.ndarray, candidates, eyes: np.ndarray,
-                      cfg: VerifyConfig = VerifyConfig(), max_hotspots: int = 200) -> list:
+                      cfg: VerifyConfig = VerifyConfig(), max_hotspots: int = NMSConfig.max_hotspots) -> list:
     """The candidates the verifier keeps (score ≥ ``min_score``), best first, each carrying the
     verifier's score; at most ``max_hotspots``."""
-    from dataclasses import replace
-
     scores = verify_scores(model, xyz, rgb, candidates, eyes, cfg)
     order = np.argsort(-scores, kind="stable")
     return [replace(candidates[i], score=float(scores[i])) for i in order if scores[i] >= cfg.min_score][:max_hotspots]
@@ -129,8 +159,6 @@ def find_verified_hotspots(verifier, xyz: np.ndarray, rgb: np.ndarray, scores: n
                            nms, cfg: VerifyConfig = VerifyConfig()) -> list:
     """Point NMS on the affordance map for ``cfg.candidates`` candidates, then the verifier's second
     look keeps at most ``nms.max_hotspots`` of them (their ``score`` is then the verifier's)."""
-    from dataclasses import replace
-
     from houseditto.pipeline.hotspots import find_hotspots
 
     candidates = find_hotspots(xyz, scores, eyes, replace(nms, max_hotspots=max(cfg.candidates, nms.max_hotspots)))

@@ -24,13 +24,21 @@ class Camera:
     """A pinhole camera: ``eye``/``target`` (3,) m world frame, ``vfov_deg`` vertical field of view."""
 
     eye: tuple[float, float, float]
+    """Camera centre (m, world frame)."""
     target: tuple[float, float, float]
+    """The point the optical axis passes through (m, world frame)."""
     width: int = 640
+    """Image width (pixels)."""
     height: int = 480
+    """Image height (pixels)."""
     vfov_deg: float = 90.0
+    """Vertical field of view (deg)."""
     near: float = 0.05
+    """Near clipping distance (m)."""
     far: float = 20.0
+    """Far clipping distance (m); depth at or beyond it counts as no return."""
     up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    """World direction that appears up in the image (unit, world frame)."""
 
     def matrices(self, pb) -> tuple[list, list]:
         view = pb.computeViewMatrix(list(self.eye), list(self.target), list(self.up))
@@ -44,9 +52,13 @@ class SensorNoise:
     a fraction of missing pixels, and a small camera pose error (translation σ m, rotation σ deg)."""
 
     depth_sigma_m: float = 0.003
+    """Depth noise σ along the ray at 1 m range (m); it grows with range²."""
     missing_fraction: float = 0.05
+    """Fraction of pixels dropped at random (no return)."""
     pose_sigma_m: float = 0.002
+    """Camera position error σ per axis (m, world frame)."""
     pose_sigma_deg: float = 0.2
+    """Camera orientation error σ (deg)."""
 
 
 def render(world, cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -21,17 +21,22 @@ BALL_RADIUS_M = 0.015
 
 @dataclass(frozen=True)
 class PullConfig:
-    """``distance_m``: contact path length to pull; ``lead_m``: target lead; ``clearance_m``: free
-    space needed in front of the surface; ``stall_window``/``stall_progress_m``: stop when the contact
-    moved less than this over that many steps."""
+    """One compliant pull of the floating ball (metres, newtons, simulation steps)."""
 
     distance_m: float = 0.3
+    """Contact path length to pull before stopping (m)."""
     lead_m: float = 0.02
+    """The driving target is kept this far ahead of the contact along the pull direction (m)."""
     max_force_n: float = 30.0
+    """Largest force of the driving constraint (N)."""
     max_steps: int = 1200
+    """Simulation steps at most per pull."""
     clearance_m: float = 0.10
+    """Free space needed in front of the surface for the ball to be placed (m)."""
     stall_window: int = 30
+    """Steps over which progress is measured for the stall test."""
     stall_progress_m: float = 0.003
+    """The pull stops when the contact moved less than this over ``stall_window`` steps (m)."""
 
 
 def pull_directions(normal) -> dict[str, np.ndarray]:

@@ -20,31 +20,54 @@ from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
 
 @dataclass(frozen=True)
 class ScanConfig:
-    """Scene scan settings (metres, degrees, pixels)."""
+    """Scene scan settings (metres, degrees, pixels; world frame, z up)."""
 
     stride_m: float = 2.0
+    """Spacing of the viewpoint grid in each room (m)."""
     height_m: float = 1.5
+    """Eye height above the floor (m)."""
     yaws: int = 6
+    """Views per grid point, evenly spaced in yaw."""
     pitch_deg: float = -20.0
+    """Camera pitch (deg, negative looks down)."""
     width: int = 640
+    """Render width (pixels)."""
     height: int = 480
+    """Render height (pixels)."""
     vfov_deg: float = 90.0
+    """Vertical field of view (deg)."""
     voxel_m: float = VOXEL_SIZE_M
+    """Voxel size the fused cloud is downsampled to (m)."""
+
+
+TRAINING_SCAN = ScanConfig(width=320, height=240, voxel_m=0.025)
+"""How every training scan was taken (320×240 renders, 2.5 cm voxels): data collection, the
+verifier's data and ``houseditto run`` all scan this way, so the networks see what they learnt on."""
+
+SCAN_PRESETS = {"default": ScanConfig(), "training-scan": TRAINING_SCAN}
+"""Named scan settings: ``default`` (640×480, 1.5 cm; ``houseditto scan``) and ``training-scan``."""
 
 
 @dataclass(frozen=True)
 class ObserveConfig:
-    """Object observation: cameras ``distance_m`` from the hotspot, front and ±``spread_deg``,
-    raised ``elevation_m``; the fused cloud is cropped to a cube of half-size ``crop_m``."""
+    """Object observation: three cameras around a hotspot, fused and cropped (m, deg, pixels; world frame)."""
 
     distance_m: float = 0.75
+    """Camera distance from the hotspot (m)."""
     spread_deg: float = 40.0
+    """The left and right cameras sit this far in yaw from the front one (deg)."""
     elevation_m: float = 0.3
+    """The cameras are raised by this per ``distance_m`` in front of a vertical surface (m)."""
     crop_m: float = 0.75
+    """Half-size of the cube around the hotspot the fused cloud is cropped to (m)."""
     width: int = 320
+    """Render width (pixels)."""
     height: int = 240
+    """Render height (pixels)."""
     vfov_deg: float = 75.0
+    """Vertical field of view (deg)."""
     voxel_m: float = 0.01
+    """Voxel size of the fused observation cloud (m)."""
 
 
 def scan_viewpoints(world, cfg: ScanConfig = ScanConfig()) -> list[Camera]:

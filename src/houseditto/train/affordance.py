@@ -15,24 +15,39 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.models.affordance import AffordanceNetConfig
+from houseditto.models.affordance import AffordanceInputs, AffordanceNetConfig
 from houseditto.train.loop import RunConfig
 
 
 @dataclass(frozen=True)
 class AffordanceTrainConfig(RunConfig):
+    """Training of the affordance net; ``n_points``, ``block_m`` and ``voxel_m`` are stored in the
+    checkpoint and read back at run time (:class:`~houseditto.models.affordance.AffordanceInputs`)."""
+
     out: str = "runs/affordance"
+    """Run folder: ``last.pt``, ``best.pt``, ``history.json`` (rerun with the same one to resume)."""
     label: str = "tried"
+    """Label style, one of ``tried`` (pull outcomes only), ``tried-static`` (plus every static point
+    as a known negative: a pull on static geometry cannot move a part) or ``annotation`` (every part
+    point positive)."""
     mined: tuple[str, ...] = ()
     """Hard-example folders (``houseditto mine``) whose pull outcomes join the training tries."""
     init: str = ""
     """Start from these weights (a checkpoint or shipped weights) instead of random; ignored on resume."""
-    n_points: int = 2048
-    block_m: float = 1.5
+    n_points: int = AffordanceInputs.n_points
+    """Points per training block."""
+    block_m: float = AffordanceInputs.block_m
+    """Side of the square training blocks (m)."""
+    voxel_m: float = AffordanceInputs.voxel_m
+    """Voxel size of the training scans (m); recorded so that inference thins a scan to it."""
     blocks_per_scene: int = 16
+    """Random blocks drawn from each training scene per epoch."""
     val_blocks_per_scene: int = 6
+    """Fixed validation blocks per val scene."""
     val_scenes_for_hotspots: int = 3
+    """Val scenes (per val folder) scored whole for the hotspot-precision proxy."""
     net: AffordanceNetConfig = field(default_factory=AffordanceNetConfig)
+    """The network's architecture."""
 
 
 def average_precision(scores: np.ndarray, labels: np.ndarray) -> float:
@@ -116,28 +131,18 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     val_ds = AffordanceBlocks(list(cfg.val), cfg.n_points, cfg.block_m, cfg.val_blocks_per_scene, NO_AUGMENT,
                               seed=cfg.seed + 1)
     val_loader = DataLoader(val_ds, batch_size=cfg.batch_size, shuffle=False)
-    model = AffordanceNet(cfg.net)
+    model = AffordanceNet(cfg.net, AffordanceInputs(cfg.n_points, cfg.block_m, cfg.voxel_m))
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
 
     def load_init():
         if cfg.init:
-            from houseditto.train.checkpoint import load_weights
+            from houseditto.weights import load_model
 
-            model.load_state_dict(load_weights(cfg.init)["model"])
+            model.load_state_dict(load_model(cfg.init, "affordance").state)
 
     return fit(cfg, out, model, opt, sched, train_ds, lambda b: (bce_dice_loss(model(b["points"]), b["labels"]), {}),
                lambda: {**evaluate_blocks(model, val_loader),
                         **hotspot_precision_proxy(model, cfg.val, cfg.val_scenes_for_hotspots)},
                "affordance", "val_ap", progress, on_fresh_start=load_init)
 
-
-def load_affordance_model(path):
-    """An :class:`AffordanceNet` in eval mode from a checkpoint or shipped weights (checksummed)."""
-    from houseditto.models.affordance import AffordanceNet
-    from houseditto.train.checkpoint import config_from_dict, load_weights
-
-    ck = load_weights(path)
-    model = AffordanceNet(config_from_dict(AffordanceNetConfig, ck["config"]["net"]))
-    model.load_state_dict(ck["model"])
-    return model.eval()

@@ -15,17 +15,24 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.models.articulation import ArticulationNetConfig
+from houseditto.models.articulation import ArticulationInputs, ArticulationNetConfig
 from houseditto.train.loop import RunConfig
 
 
 @dataclass(frozen=True)
 class ArticulationTrainConfig(RunConfig):
+    """Training of the articulation net; ``n_points`` is stored in the checkpoint and read back at run time."""
+
     out: str = "runs/articulation_full"
+    """Run folder: ``last.pt``, ``best.pt``, ``history.json`` (rerun with the same one to resume)."""
     epochs: int = 15
-    n_points: int = 1024
+    """Epochs to train in all (a resumed run continues up to this)."""
+    n_points: int = ArticulationInputs.n_points
+    """Points per observation cloud."""
     val_samples: int = 120
+    """Held-out samples the network alone is scored on after each epoch."""
     net: ArticulationNetConfig = field(default_factory=ArticulationNetConfig)
+    """The network's architecture (``net.variant`` picks the ablation)."""
 
 
 def collate(items: list[dict]) -> dict:
@@ -70,7 +77,7 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
     out.mkdir(parents=True, exist_ok=True)
     train_ds = ArticulationSamples(list(cfg.data), cfg.n_points, seed=cfg.seed)
     val_ds = ArticulationSamples(list(cfg.val), cfg.n_points, NO_AUGMENT, seed=cfg.seed + 1)
-    model = ArticulationNet(cfg.net)
+    model = ArticulationNet(cfg.net, ArticulationInputs(cfg.n_points))
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
 
@@ -81,13 +88,3 @@ def train_articulation(cfg: ArticulationTrainConfig, progress: bool = True) -> l
     return fit(cfg, out, model, opt, sched, train_ds, loss_fn, lambda: validate(model, val_ds, cfg.val_samples),
                "articulation", "net_iou", progress, collate_fn=collate)
 
-
-def load_articulation_model(path):
-    """An :class:`ArticulationNet` in eval mode from a checkpoint or shipped (checksummed) weights."""
-    from houseditto.models.articulation import ArticulationNet
-    from houseditto.train.checkpoint import config_from_dict, load_weights
-
-    ck = load_weights(path)
-    model = ArticulationNet(config_from_dict(ArticulationNetConfig, ck["config"]["net"]))
-    model.load_state_dict(ck["model"])
-    return model.eval()

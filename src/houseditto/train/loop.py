@@ -12,24 +12,33 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from houseditto.io_utils import atomic_write_json
-from houseditto.train.checkpoint import load_checkpoint, save_checkpoint
+from houseditto.weights import load_checkpoint, save_checkpoint
 
 
 @dataclass(frozen=True)
 class RunConfig:
-    """The fields every training run has: data and val dataset folders, run folder, schedule, seed,
-    torch threads (0: torch's default) and a wall-clock limit in minutes (0: none)."""
+    """The fields every training run has."""
 
     data: tuple[str, ...] = ("data/train",)
+    """Training dataset folder(s)."""
     val: tuple[str, ...] = ("data/val",)
+    """Validation dataset folder(s)."""
     out: str = "runs/run"
+    """Run folder: ``last.pt``, ``best.pt``, ``history.json`` (rerun with the same one to resume)."""
     epochs: int = 12
+    """Epochs to train in all (a resumed run continues up to this)."""
     batch_size: int = 8
+    """Samples per optimiser step."""
     lr: float = 1e-3
+    """AdamW learning rate at the start of the cosine schedule."""
     weight_decay: float = 1e-4
+    """AdamW weight decay."""
     seed: int = 0
+    """Seed of initialisation, sampling, augmentation and the epoch order."""
     threads: int = 0
+    """Torch threads (0: torch's default)."""
     max_minutes: float = 0.0
+    """Stop after the epoch that passes this wall-clock time (min; 0: no limit)."""
 
 
 def set_seed(seed: int) -> None:

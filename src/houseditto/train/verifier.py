@@ -14,20 +14,33 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.models.verifier import VerifierNetConfig
+from houseditto.models.verifier import VerifierInputs, VerifierNetConfig
 from houseditto.train.loop import RunConfig
 
 
 @dataclass(frozen=True)
 class VerifierTrainConfig(RunConfig):
+    """Training of the hotspot verifier; ``n_points`` and ``voxel_m`` are stored in the checkpoint
+    and read back at run time (:class:`~houseditto.models.verifier.VerifierInputs`)."""
+
     data: tuple[str, ...] = ("data/train_verifier",)
+    """``houseditto collect-verifier`` folder(s) to train on."""
     val: tuple[str, ...] = ("data/val_verifier",)
+    """``houseditto collect-verifier`` folder(s) to validate on."""
     out: str = "runs/verifier"
+    """Run folder: ``last.pt``, ``best.pt``, ``history.json`` (rerun with the same one to resume)."""
     epochs: int = 5
+    """Epochs to train in all (a resumed run continues up to this)."""
     batch_size: int = 16
-    n_points: int = 1024
+    """Windows per optimiser step."""
+    n_points: int = VerifierInputs.n_points
+    """Points drawn from each hotspot window."""
+    voxel_m: float = VerifierInputs.voxel_m
+    """Voxel size the collected windows were thinned to (m); recorded so that inference thins a scan to it."""
     max_hotspots: int = 200
+    """Hotspots kept per val scene when comparing the verifier's precision with the affordance order."""
     net: VerifierNetConfig = field(default_factory=VerifierNetConfig)
+    """The network's architecture."""
 
 
 def kept_precision(prob: np.ndarray, label: np.ndarray, scene: np.ndarray, max_hotspots: int,
@@ -78,7 +91,7 @@ def train_verifier(cfg: VerifierTrainConfig, progress: bool = True) -> list[dict
     set_seed(cfg.seed)
     train_ds = VerifierCrops(list(cfg.data), cfg.n_points, augment=True, seed=cfg.seed)
     val_ds = VerifierCrops(list(cfg.val), cfg.n_points, augment=False, seed=cfg.seed + 1)
-    model = HotspotVerifier(cfg.net)
+    model = HotspotVerifier(cfg.net, VerifierInputs(cfg.n_points, cfg.voxel_m))
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
 
@@ -89,13 +102,3 @@ def train_verifier(cfg: VerifierTrainConfig, progress: bool = True) -> list[dict
                lambda: evaluate_verifier(model, val_ds, cfg.batch_size, cfg.max_hotspots), "verifier", "val_ap",
                progress)
 
-
-def load_verifier_model(path):
-    """A :class:`HotspotVerifier` in eval mode from a checkpoint or shipped weights (checksummed)."""
-    from houseditto.models.verifier import HotspotVerifier
-    from houseditto.train.checkpoint import config_from_dict, load_weights
-
-    ck = load_weights(path)
-    model = HotspotVerifier(config_from_dict(VerifierNetConfig, ck["config"]["net"]))
-    model.load_state_dict(ck["model"])
-    return model.eval()

@@ -1,20 +1,24 @@
-"""``houseditto run``: scene in, articulated digital twin out.
+"""The application: a scene in, an articulated digital twin out (``houseditto run``).
 
-Simulated scene (:func:`run_scene`): scan → affordance map → hotspots (checked by the verifier's
-second look, :mod:`houseditto.pipeline.verifier`) → interaction loop with
-refinement (:mod:`houseditto.pipeline.explore`) → scene model (parts grouped into objects) →
-``articulation.json`` + ``segments.npz`` + ``static.npz``, ``scene.urdf`` + ``static.obj``,
-``viewer.html``, ``hotspots.json`` / ``hotspots.html``, ``report.md`` and ``summary.json`` in the output
-folder. Ground truth (a simulated scene's joints) is only read after the run, to score it.
+The only place that wires the stages together. Simulated scene (:func:`run_scene`): scan →
+affordance map → hotspots (checked by the verifier's second look, :mod:`houseditto.pipeline.verifier`)
+→ interaction loop with refinement (:mod:`houseditto.pipeline.explore`) → scene model (parts grouped
+into objects) → ``articulation.json`` + ``segments.npz`` + ``static.npz``, ``scene.urdf`` +
+``static.obj``, ``viewer.html``, ``hotspots.json`` / ``hotspots.html``, ``report.md`` and
+``summary.json`` in the output folder. Ground truth (a simulated scene's joints) is only read after
+the run, to score it.
 
 Recorded interactions (:func:`run_recorded`): a user's scan and before/after clouds with contact
 points (:mod:`houseditto.pipeline.recorded`) go through the same estimation and export, without a robot.
+
+Models are built from their checkpoints (:mod:`houseditto.weights`); what each network was trained to
+see (block size, points, voxel) is read from the checkpoint, not repeated here.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -22,29 +26,51 @@ import numpy as np
 from houseditto.pipeline.affordance_map import BlockConfig
 from houseditto.pipeline.explore import ExploreConfig
 from houseditto.pipeline.verifier import VerifyConfig
-from houseditto.sim.sensing import ObserveConfig, ScanConfig
-from houseditto.train.checkpoint import WEIGHTS_DIR
+from houseditto.sim.sensing import TRAINING_SCAN, ObserveConfig, ScanConfig
+from houseditto.weights import packaged
 
 
 @dataclass(frozen=True)
 class SystemConfig:
-    """The whole run. The scan matches the affordance training data (320×240 renders, 2.5 cm voxels)."""
+    """The whole run (metres; world frame, z up)."""
 
-    scan: ScanConfig = field(default_factory=lambda: ScanConfig(width=320, height=240, voxel_m=0.025))
+    scan: ScanConfig = field(default_factory=lambda: TRAINING_SCAN)
+    """How the scene is scanned: the training scan preset, so the networks see what they learnt on."""
     observe: ObserveConfig = field(default_factory=ObserveConfig)
+    """How a part is observed before and after each pull."""
     block: BlockConfig = field(default_factory=BlockConfig)
+    """How the scan is tiled for the affordance net (block size, points, voxel: the checkpoint's)."""
     explore: ExploreConfig = field(default_factory=ExploreConfig)
-    affordance_weights: str = str(WEIGHTS_DIR / "affordance.pt")
-    verifier_weights: str = str(WEIGHTS_DIR / "verifier.pt")
-    """The hotspot verifier's second look ('' to pull wherever the affordance map says)."""
+    """The interaction loop: NMS, pulls, refinement, stopping."""
+    affordance_weights: str = packaged("affordance.pt")
+    """Affordance weights (default: the shipped model)."""
+    verifier_weights: str = packaged("verifier.pt")
+    """Hotspot verifier weights for the second look ('' to pull wherever the affordance map says)."""
     verify: VerifyConfig = field(default_factory=VerifyConfig)
-    articulation_weights: str = str(WEIGHTS_DIR / "articulation_full.pt")
-    n_points: int = 1024
+    """The verifier's second look (window points and voxel: the checkpoint's)."""
+    articulation_weights: str = packaged("articulation_full.pt")
+    """Articulation weights (default: the shipped full model)."""
+    n_points: int | None = None
+    """Points per observation cloud given to the articulation net; ``None``: its checkpoint's."""
     geometry: bool = True
+    """Combine the network's estimate with the geometric stage (off: network estimate only)."""
     noise: bool = False
+    """Simulate sensor noise in every render."""
     seed: int = 0
+    """Seed of the simulated sensors and the estimators' sampling."""
     static_margin_m: float = 0.03
-    """Scan points within this of a part's segment belong to the part, not the static scene."""
+    """Scan points within this of a part's segment belong to the part, not the static scene (m)."""
+
+
+PRESETS: dict[str, SystemConfig] = {
+    "default": SystemConfig(),
+    "fast-test": SystemConfig(explore=replace(ExploreConfig(), max_hotspots_tried=40, patience=15)),
+    "no-verifier": SystemConfig(verifier_weights=""),
+    "network-only": SystemConfig(geometry=False),
+}
+"""Named whole-run settings (``houseditto run --preset NAME``): ``default``; ``fast-test`` (at most 40
+hotspots, stop after 15 in a row found nothing: a quick look); ``no-verifier`` (the affordance map's
+hotspots as they are); ``network-only`` (no geometric stage)."""
 
 
 def default_scene(out_dir: str | Path) -> Path:
@@ -54,20 +80,31 @@ def default_scene(out_dir: str | Path) -> Path:
     return write_apartment(split_seed("test", 0), out_dir)
 
 
-def load_estimator(cfg: SystemConfig):
+def load_affordance(path: str | Path):
+    """The affordance net of ``path`` (:meth:`~houseditto.models.affordance.AffordanceNet.from_checkpoint`)."""
+    from houseditto.models.affordance import AffordanceNet
+
+    return AffordanceNet.from_checkpoint(path)
+
+
+def load_estimator(cfg: SystemConfig, weights: str | Path | None = None, geometry: bool | None = None):
+    """The articulation estimator of ``cfg`` (``weights``: other articulation weights; ``geometry``:
+    override ``cfg.geometry``); the observation points are the checkpoint's unless ``cfg.n_points``."""
+    from houseditto.models.articulation import ArticulationNet
     from houseditto.pipeline.aggregate import GeometryConfig
     from houseditto.pipeline.articulation import ArticulationEstimator
-    from houseditto.train.articulation import load_articulation_model
 
-    return ArticulationEstimator(load_articulation_model(cfg.articulation_weights), cfg.n_points,
-                                 GeometryConfig() if cfg.geometry else None, seed=cfg.seed)
+    model = ArticulationNet.from_checkpoint(weights or cfg.articulation_weights)
+    use_geometry = cfg.geometry if geometry is None else geometry
+    return ArticulationEstimator(model, cfg.n_points or model.inputs.n_points,
+                                 GeometryConfig() if use_geometry else None, seed=cfg.seed)
 
 
 def load_verifier(cfg: SystemConfig):
     """The hotspot verifier of ``cfg`` (``None`` when ``verifier_weights`` is empty)."""
-    from houseditto.train.verifier import load_verifier_model
+    from houseditto.models.verifier import HotspotVerifier
 
-    return load_verifier_model(cfg.verifier_weights) if cfg.verifier_weights else None
+    return HotspotVerifier.from_checkpoint(cfg.verifier_weights) if cfg.verifier_weights else None
 
 
 def scene_hotspots(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None) -> list:
@@ -83,7 +120,7 @@ def scene_hotspots(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None) -
 
 
 def static_points(scan, parts, margin_m: float) -> np.ndarray:
-    """(N,) bool: scan points farther than ``margin_m`` from every part's segment."""
+    """(N,) bool: scan points farther than ``margin_m`` (m) from every part's segment."""
     from houseditto.pipeline.scene_model import near_segments
 
     return ~near_segments(scan.xyz, parts, margin_m)
@@ -99,7 +136,6 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     from houseditto.pipeline.robot import SimRobot
     from houseditto.pipeline.scene_model import SceneModel, group_objects
     from houseditto.sim.camera import SensorNoise
-    from houseditto.train.affordance import load_affordance_model
     from houseditto.viz.scene_views import write_affordance_viewer
 
     out = Path(out_dir)
@@ -107,7 +143,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     if scene_path is None:
         scene_path = default_scene(out / "scene")
     scene = load_scene(scene_path)
-    affordance = load_affordance_model(cfg.affordance_weights)
+    affordance = load_affordance(cfg.affordance_weights)
     verifier = load_verifier(cfg)
     estimator = load_estimator(cfg)
     timings = {}
