@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.conventions import REVOLUTE
-from houseditto.data.storage import load_shard, read_manifest
+from houseditto.data.storage import dataset_seeds, load_shard
 
 
 @dataclass(frozen=True)
@@ -53,10 +53,6 @@ def _resample(n_have: int, n_want: int, rng, dropout: float, must=None) -> np.nd
     if len(out) < n_want:  # pad by repeating points
         out = np.concatenate([out, rng.choice(out, n_want - len(out), replace=True)])
     return out
-
-
-def dataset_seeds(root: str | Path) -> list[int]:
-    return [int(s.split("_")[1]) for s in read_manifest(root)["shards"]]
 
 
 AFFORDANCE_LABELS = ("tried", "tried-static", "annotation")

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.data.collect import SceneOutcome, ensure_config, record_failure, run_scenes
-from houseditto.data.storage import done_seeds, load_shard, read_manifest, shard_stem
+from houseditto.data.storage import dataset_seeds, done_seeds, load_shard, read_manifest, shard_stem
 from houseditto.errors import InputFileError
 from houseditto.io_utils import atomic_save_npz, atomic_write_json
 from houseditto.pipeline.hotspots import NMSConfig
@@ -145,7 +145,6 @@ def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers:
          progress: bool = True) -> dict:
     """Mine the dataset's scenes (``scenes``: positions in its shard list; default all) into ``out``,
     resumably; returns the totals ``{"scenes", "hotspots", "positives", "failed"}``."""
-    from houseditto.data.datasets import dataset_seeds
     from houseditto.models.affordance import AffordanceNet
     from houseditto.weights import sha256_of
 

@@ -137,5 +137,10 @@ def read_manifest(root: str | Path) -> dict:
     return m
 
 
+def dataset_seeds(root: str | Path) -> list[int]:
+    """The scene seeds of a dataset's shards, in manifest order."""
+    return [int(s.split("_")[1]) for s in read_manifest(root)["shards"]]
+
+
 def write_manifest(root: Path, manifest: dict) -> None:
     atomic_write_json(root / "manifest.json", manifest)

@@ -88,8 +88,7 @@ def hotspot_precision_proxy(model, val_roots, n_scenes: int) -> dict:
     """Hotspots on val scans judged by the nearest tried point within 5 cm (no simulation)."""
     from scipy.spatial import cKDTree
 
-    from houseditto.data.datasets import dataset_seeds
-    from houseditto.data.storage import load_shard
+    from houseditto.data.storage import dataset_seeds, load_shard
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import point_nms
     from houseditto.types import PointCloud
