@@ -49,7 +49,7 @@ def test_point_nms_keeps_local_maxima_above_threshold():
 def test_blocks_cover_every_point():
     rng = np.random.default_rng(0)
     xy = rng.uniform([0, 0], [7.3, 4.1], (5000, 2))
-    cfg = BlockConfig()
+    cfg = BlockConfig().for_model(None)  # the untrained net's inputs: 1.5 m blocks
     c = block_centres(xy, cfg)
     covered = np.zeros(len(xy), bool)
     for centre in c:

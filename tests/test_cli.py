@@ -45,3 +45,54 @@ def test_apartment_scene_from_a_split(tmp_path):
     assert main(["--quiet", "scene", "--split", "val", "--seed", "2", "--rooms", "2", "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "scene.json").read_text())
     assert doc["meta"]["seed"] == 1_000_002 and len(doc["meta"]["rooms"]) == 2
+
+
+def test_quiet_after_the_verb_version_presets_and_bad_values(tmp_path, capsys):
+    import pytest
+
+    from houseditto.cli import build_parser
+
+    args = build_parser("run").parse_args(["run", "--quiet", "--preset", "fast-test"])
+    assert args.quiet and args.preset == "fast-test"
+    assert build_parser("run").parse_args(["--quiet", "run"]).quiet
+    assert not build_parser("run").parse_args(["run"]).quiet
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and "houseditto 0." in capsys.readouterr().out
+    bads = (["run", "--preset", "nope"], ["run", "--max-hotspots", "x"], ["scan", "s", "--out", "o", "--voxel", "a"])
+    for bad in bads:
+        with pytest.raises(SystemExit) as e:
+            main(bad)
+        assert e.value.code == 2 and "error:" in capsys.readouterr().err
+
+
+def test_flags_and_help_come_from_the_config_dataclasses(capsys):
+    """Defaults are the dataclasses' own: help shows them, and an untouched flag leaves the config alone."""
+    from houseditto.app import PRESETS
+    from houseditto.cli import build_parser
+    from houseditto.cli.config_fields import apply
+    from houseditto.sim.sensing import ScanConfig
+    from houseditto.train.affordance import AffordanceTrainConfig
+
+    parser = build_parser(None)  # every verb complete
+    args = parser.parse_args(["train", "affordance", "--points", "512", "--data", "a", "b"])
+    cfg = apply(AffordanceTrainConfig(), args, ("n_points", "data", "epochs"))
+    assert cfg.n_points == 512 and cfg.data == ("a", "b") and cfg.epochs == AffordanceTrainConfig().epochs
+    for argv, text in ((["scan", "--help"], f"(default: {ScanConfig().width})"),
+                       (["train", "affordance", "--help"], "Points per training block (default: 2048)"),
+                       (["run", "--help"], "the shipped verifier.pt")):
+        import pytest
+
+        with pytest.raises(SystemExit):
+            build_parser(argv[0]).parse_args(argv)
+        assert text in " ".join(capsys.readouterr().out.split())
+    assert set(PRESETS) >= {"default", "fast-test"}
+
+
+def test_a_wrong_kind_of_weights_is_one_line_exit_2(tmp_path, capsys):
+    from houseditto.weights import packaged
+
+    assert main(["--quiet", "hotspots", str(tmp_path / "x.npz"), "--out", str(tmp_path / "h.json"),
+                 "--weights", packaged("verifier.pt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "\n" not in err and "expected 'affordance'" in err

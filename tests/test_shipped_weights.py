@@ -1,5 +1,5 @@
-"""The shipped weights, for real: they load against their checksums, and the affordance model's
-hotspots on a small scan land on parts that open."""
+"""The shipped weights, for real: they ship inside the package, load against their checksums and
+their stored kind, and the affordance model's hotspots on a small scan land on parts that open."""
 
 from __future__ import annotations
 
@@ -9,14 +9,43 @@ import numpy as np
 import pytest
 
 from houseditto.assets.scene_spec import load_scene
+from houseditto.errors import InputFileError
 from houseditto.eval.hotspot_precision import judge_hotspots, precision
+from houseditto.models.affordance import AffordanceNet
+from houseditto.models.articulation import ArticulationNet
+from houseditto.models.verifier import HotspotVerifier
 from houseditto.pipeline.affordance_map import predict_affordance
 from houseditto.pipeline.hotspots import NMSConfig, find_hotspots
-from houseditto.sim.sensing import ScanConfig, scan_scene
+from houseditto.sim.sensing import TRAINING_SCAN, ScanConfig, scan_scene
 from houseditto.sim.world import PyBulletWorld
-from houseditto.train.affordance import load_affordance_model
+from houseditto.weights import PACKAGED_WEIGHTS, load_model
 
-WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
+WEIGHTS = PACKAGED_WEIGHTS
+load_affordance_model = AffordanceNet.from_checkpoint
+
+
+def test_weights_ship_inside_the_package_and_the_repo_path_still_works():
+    repo_weights = Path(__file__).resolve().parents[1] / "weights"
+    assert WEIGHTS.parent.name == "houseditto" and (WEIGHTS / "SHA256SUMS").is_file()
+    assert repo_weights.resolve() == WEIGHTS.resolve()  # the documented weights/... paths
+    assert (repo_weights / "affordance.pt").read_bytes() == (WEIGHTS / "affordance.pt").read_bytes()
+
+
+def test_loading_the_wrong_kind_is_refused_in_one_line():
+    with pytest.raises(InputFileError, match="holds a 'verifier' model, expected 'affordance'") as err:
+        AffordanceNet.from_checkpoint(WEIGHTS / "verifier.pt")
+    assert str(WEIGHTS / "verifier.pt") in str(err.value) and "\n" not in str(err.value)
+    with pytest.raises(InputFileError, match="expected 'articulation'"):
+        ArticulationNet.from_checkpoint(WEIGHTS / "affordance.pt")
+    assert load_model(WEIGHTS / "verifier.pt", "verifier").kind == "verifier"
+
+
+def test_runtime_inputs_are_read_from_the_checkpoints():
+    aff = load_affordance_model(WEIGHTS / "affordance.pt")
+    ver = HotspotVerifier.from_checkpoint(WEIGHTS / "verifier.pt")
+    assert (aff.inputs.n_points, aff.inputs.block_m, aff.inputs.voxel_m) == (2048, 1.5, TRAINING_SCAN.voxel_m)
+    assert (ver.inputs.n_points, ver.inputs.voxel_m) == (1024, TRAINING_SCAN.voxel_m)
+    assert ArticulationNet.from_checkpoint(WEIGHTS / "articulation_full.pt").inputs.n_points == 1024
 
 
 @pytest.mark.parametrize("name", ["affordance.pt", "affordance_static.pt", "affordance_annotation.pt"])
@@ -27,17 +56,13 @@ def test_shipped_affordance_weights_load_with_checksums(name):
 
 @pytest.mark.parametrize("variant", ["full", "no-heatmap", "screwnet"])
 def test_shipped_articulation_weights_load_with_checksums(variant):
-    from houseditto.train.articulation import load_articulation_model
-
-    model = load_articulation_model(WEIGHTS / f"articulation_{variant}.pt")
+    model = ArticulationNet.from_checkpoint(WEIGHTS / f"articulation_{variant}.pt")
     assert model.cfg.variant == variant and sum(p.numel() for p in model.parameters()) > 1_000_000
 
 
 @pytest.mark.parametrize("name", ["verifier.pt", "verifier_last.pt"])
 def test_shipped_verifier_weights_load_with_checksums(name):
-    from houseditto.train.verifier import load_verifier_model
-
-    model = load_verifier_model(WEIGHTS / name)
+    model = HotspotVerifier.from_checkpoint(WEIGHTS / name)
     assert sum(p.numel() for p in model.parameters()) > 300_000
 
 
@@ -58,12 +83,10 @@ def test_self_supervised_hotspots_open_parts_of_a_room(one_room_apartment):
 def test_shipped_verifier_keeps_the_hotspots_that_open_parts(one_room_apartment):
     """The second look on a room never seen in training: higher precision than the map alone, most parts kept."""
     from houseditto.pipeline.verifier import find_verified_hotspots
-    from houseditto.train.verifier import load_verifier_model
-
     affordance = load_affordance_model(WEIGHTS / "affordance.pt")
-    verifier = load_verifier_model(WEIGHTS / "verifier.pt")
+    verifier = HotspotVerifier.from_checkpoint(WEIGHTS / "verifier.pt")
     with PyBulletWorld(load_scene(one_room_apartment)) as world:
-        scan = scan_scene(world, ScanConfig(width=320, height=240, voxel_m=0.025))
+        scan = scan_scene(world, TRAINING_SCAN)
         eyes = np.asarray(scan.meta["viewpoints"])
         scores = predict_affordance(affordance, scan)
         plain = find_hotspots(scan.xyz, scores, eyes)

@@ -43,13 +43,13 @@ class SystemConfig:
     explore: ExploreConfig = field(default_factory=ExploreConfig)
     """The interaction loop: NMS, pulls, refinement, stopping."""
     affordance_weights: str = packaged("affordance.pt")
-    """Affordance weights (default: the shipped model)."""
+    """Affordance weights."""
     verifier_weights: str = packaged("verifier.pt")
     """Hotspot verifier weights for the second look ('' to pull wherever the affordance map says)."""
     verify: VerifyConfig = field(default_factory=VerifyConfig)
     """The verifier's second look (window points and voxel: the checkpoint's)."""
     articulation_weights: str = packaged("articulation_full.pt")
-    """Articulation weights (default: the shipped full model)."""
+    """Articulation weights."""
     n_points: int | None = None
     """Points per observation cloud given to the articulation net; ``None``: its checkpoint's."""
     geometry: bool = True

@@ -38,10 +38,10 @@ from houseditto.weights import packaged
 class MineConfig:
     """Where the hard examples come from."""
 
-    data: str
+    data: str = "data/train"
     """A dataset folder written by ``houseditto collect`` whose stored scans are mined."""
     weights: str = packaged("affordance.pt")
-    """The affordance weights whose hotspots are tried (default: the shipped model)."""
+    """The affordance weights whose hotspots are tried."""
     nms: NMSConfig = field(default_factory=NMSConfig)
     """Point NMS that turns the model's map into hotspots."""
     threads: int = 1

@@ -38,7 +38,7 @@ class VerifierDataConfig:
     """What the verifier's data is made of (saved in the folder's ``config.json``)."""
 
     weights: str = packaged("affordance.pt")
-    """The affordance net whose hotspots are tried (default: the shipped model)."""
+    """The affordance weights whose hotspots are tried."""
     candidates: int = 300
     """Best point-NMS hotspots pulled per scene."""
     store_points: int = 2048

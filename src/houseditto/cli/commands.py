@@ -1,0 +1,239 @@
+"""The verbs of ``houseditto``: thin functions over library calls, one per verb.
+
+Imports of numpy/pybullet/torch happen inside the verbs, so building the parser stays fast. Config
+flags arrive as ``None`` when not given; :func:`~houseditto.cli.config_fields.apply` overrides only
+the given ones, so every default is the config dataclass's own.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from houseditto.cli.config_fields import apply
+
+SCAN_FLAGS = ("stride_m", "width", "height", "voxel_m")
+COLLECT_FLAGS = ("tries", "max_parts", "movable_fraction", "structure_fraction", "revolute_deg", "prismatic_m")
+RUN_FLAGS = ("data", "val", "out", "epochs", "batch_size", "lr", "n_points", "seed", "threads", "max_minutes")
+AFFORDANCE_FLAGS = (*RUN_FLAGS, "label", "mined", "init", "blocks_per_scene")
+SYSTEM_FLAGS = ("noise", "seed", "geometry", "affordance_weights", "articulation_weights", "verifier_weights")
+
+
+def say(args, msg: str) -> None:
+    if not getattr(args, "quiet", False):
+        print(msg)
+
+
+def parse_range(text: str) -> range:
+    """'0:400' → range(0, 400); '7' → range(7, 8)."""
+    try:
+        if ":" in text:
+            a, b = text.split(":", 1)
+            r = range(int(a), int(b))
+        else:
+            r = range(int(text), int(text) + 1)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected START:END or an index, got {text!r}") from None
+    if len(r) == 0:
+        raise argparse.ArgumentTypeError(f"empty scene range {text!r}")
+    return r
+
+
+def cmd_scene(args) -> int:
+    from houseditto.assets.apartment import split_seed, write_apartment, write_object_scene
+    from houseditto.assets.scene_spec import load_scene
+
+    if args.category:
+        path = write_object_scene(args.category, args.seed, args.out)
+    else:
+        path = write_apartment(split_seed(args.split, args.seed), args.out, args.rooms)
+    say(args, f"wrote {path} ({len(load_scene(path).objects)} objects)")
+    return 0
+
+
+def cmd_scan(args) -> int:
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.sim.camera import SensorNoise
+    from houseditto.sim.sensing import SCAN_PRESETS, scan_scene
+    from houseditto.sim.world import PyBulletWorld
+
+    cfg = apply(SCAN_PRESETS[args.preset], args, SCAN_FLAGS)
+    with PyBulletWorld(load_scene(args.scene)) as world:
+        cloud = scan_scene(world, cfg, SensorNoise() if args.noise else None, args.seed, progress=not args.quiet)
+    cloud.save(args.out)
+    say(args, f"wrote {args.out}: {len(cloud):,} points from {cloud.meta['renders']} views")
+    return 0
+
+
+def cmd_view(args) -> int:
+    from houseditto.types import PointCloud
+    from houseditto.viz.scene_views import write_cloud_viewer
+
+    cloud = PointCloud.load(args.cloud)
+    out = Path(args.out) if args.out else Path(args.cloud).with_suffix(".html")
+    write_cloud_viewer(cloud, out, Path(args.cloud).name)
+    say(args, f"wrote {out}")
+    return 0
+
+
+def cmd_collect(args) -> int:
+    from houseditto.assets.apartment import split_seed
+    from houseditto.data.collect import collect
+    from houseditto.data.exploration import CollectConfig
+
+    cfg = apply(CollectConfig(), args, COLLECT_FLAGS)
+    seeds = [split_seed(args.split, i) for i in args.scenes]
+    m = collect(args.out, args.split, seeds, cfg, args.executor, args.workers, progress=not args.quiet)
+    c = m["counts"]
+    say(args, f"{args.out}: {c['scenes']} scenes, {c['tries']} tries ({c['positive_tries']} positive), "
+              f"{c['articulation_samples']} articulation samples, {len(m['scene_seeds']['failed'])} failed")
+    return 0
+
+
+def cmd_mine(args) -> int:
+    from houseditto.data.mining import MineConfig, mine
+
+    t = mine(args.out, apply(MineConfig(), args, ("data", "weights")), args.scenes, args.workers,
+             progress=not args.quiet)
+    say(args, f"{args.out}: {t['scenes']} scenes, {t['hotspots']} hotspots tried ({t['positives']} moved a part), "
+              f"{t['failed']} failed")
+    return 0
+
+
+def cmd_collect_verifier(args) -> int:
+    from houseditto.assets.apartment import split_seed
+    from houseditto.data.verifier_data import VerifierDataConfig, collect_verifier_data
+
+    seeds = [split_seed(args.split, i) for i in args.scenes]
+    cfg = apply(VerifierDataConfig(), args, ("weights", "candidates"))
+    t = collect_verifier_data(args.out, args.split, seeds, cfg, args.workers, progress=not args.quiet)
+    say(args, f"{args.out}: {t['scenes']} scenes, {t['hotspots']} hotspots tried ({t['positives']} moved a part), "
+              f"{t['failed']} failed")
+    return 0
+
+
+def cmd_data_stats(args) -> int:
+    from houseditto.data.stats import dataset_stats, format_stats
+
+    print(format_stats(dataset_stats(args.dir)))
+    return 0
+
+
+def cmd_train_affordance(args) -> int:
+    from houseditto.train.affordance import AffordanceTrainConfig, train_affordance
+
+    cfg = apply(AffordanceTrainConfig(), args, AFFORDANCE_FLAGS)
+    history = train_affordance(cfg, progress=not args.quiet)
+    if history:
+        last = history[-1]
+        say(args, f"{cfg.out}: epoch {last['epoch']}, val AP {last['val_ap']:.3f}, F1 {last['val_f1']:.3f}, "
+                  f"hotspot precision (proxy) {last['hotspot_precision_proxy']:.3f}")
+    return 0
+
+
+def cmd_train_articulation(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.train.articulation import ArticulationTrainConfig, train_articulation
+
+    cfg = apply(ArticulationTrainConfig(), args, RUN_FLAGS)
+    net = apply(cfg.net, args, ("variant",))
+    cfg = replace(cfg, net=net, out=args.out or f"runs/articulation_{net.variant}")
+    history = train_articulation(cfg, progress=not args.quiet)
+    if history:
+        say(args, f"{cfg.out}: epoch {history[-1]['epoch']}, val IoU {history[-1].get('net_iou', float('nan')):.3f}")
+    return 0
+
+
+def cmd_train_verifier(args) -> int:
+    from houseditto.train.verifier import VerifierTrainConfig, train_verifier
+
+    cfg = apply(VerifierTrainConfig(), args, RUN_FLAGS)
+    history = train_verifier(cfg, progress=not args.quiet)
+    if history:
+        last = history[-1]
+        say(args, f"{cfg.out}: epoch {last['epoch']}, val AP {last['val_ap']:.3f}, kept hotspots' precision "
+                  f"{last['verified_precision']:.3f} ({last['verified_hotspots']}) vs affordance alone "
+                  f"{last['affordance_precision']:.3f} ({last['affordance_hotspots']})")
+    return 0
+
+
+def cmd_hotspots(args) -> int:
+    import numpy as np
+
+    from houseditto.app import SystemConfig, load_affordance, load_verifier
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.hotspots import NMSConfig, find_hotspots, save_hotspots
+    from houseditto.scan_io import load_scan
+    from houseditto.viz.scene_views import write_affordance_viewer
+
+    system = apply(SystemConfig(), args, ("affordance_weights", "verifier_weights"))
+    affordance, verifier = load_affordance(system.affordance_weights), load_verifier(system)  # bad files fail first
+    scan = load_scan(args.scan, args.up)
+    scores = predict_affordance(affordance, scan, progress=not args.quiet)
+    eyes = np.asarray(scan.meta.get("viewpoints") or [[*scan.xyz[:, :2].mean(axis=0), 1.2]])
+    cfg = apply(NMSConfig(), args, ("min_score", "radius_m"))
+    if verifier is not None:
+        from houseditto.pipeline.verifier import find_verified_hotspots
+
+        hotspots = find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg)
+    else:
+        hotspots = find_hotspots(scan.xyz, scores, eyes, cfg)
+    save_hotspots(args.out, hotspots, str(args.scan), cfg, verifier=system.verifier_weights or None)
+    html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
+    write_affordance_viewer(scan, scores, hotspots, html, f"hotspots: {Path(args.scan).name}")
+    say(args, f"wrote {args.out} ({len(hotspots)} hotspots, score ≥ {cfg.min_score}) and {html}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from dataclasses import replace
+
+    from houseditto.app import PRESETS, run_recorded, run_scene
+    from houseditto.errors import InputFileError
+
+    cfg = apply(PRESETS[args.preset], args, SYSTEM_FLAGS)
+    cfg = replace(cfg, explore=apply(cfg.explore, args, ("max_hotspots_tried", "refine_rounds")))
+    if args.scan or args.interactions:
+        if not (args.scan and args.interactions):
+            raise InputFileError(args.scan or args.interactions, "--scan and --interactions go together")
+        run_recorded(args.scan, args.interactions, args.out, args.up, cfg, progress=not args.quiet)
+    else:
+        run_scene(args.scene, args.out, cfg, progress=not args.quiet)
+    if not args.quiet:
+        print(Path(args.out, "report.md").read_text())
+        print(f"outputs in {args.out}/: articulation.json, scene.urdf, viewer.html, report.md")
+    return 0
+
+
+def cmd_eval(args) -> int:
+    import shlex
+    import tempfile
+
+    from houseditto.assets.apartment import generate_apartment, split_seed, write_apartment
+    from houseditto.assets.scene_spec import resolve_scene_path
+    from houseditto.errors import InputFileError
+    from houseditto.eval.benchmark import run_benchmark
+
+    out = Path(args.out)
+    command = "houseditto " + " ".join(shlex.quote(a) for a in args.argv)
+    with tempfile.TemporaryDirectory(prefix="hd_eval_") as tmp:
+        if args.scenes_dir:
+            root = Path(args.scenes_dir)
+            paths = sorted(root.glob("*/scene.json"))
+            if (root / "scene.json").is_file():
+                paths.insert(0, root / "scene.json")
+            if not paths:
+                raise InputFileError(root, "no scene.json in the folder or its subfolders")
+            paths = [resolve_scene_path(p) for p in paths]
+        else:
+            paths, parts, i = [], 0, 0
+            while (args.scenes and len(paths) < args.scenes) or (not args.scenes and parts < args.min_parts):
+                seed = split_seed(args.split, i)
+                paths.append(write_apartment(seed, Path(tmp) / f"{args.split}_{i:03d}"))
+                parts += sum(len([j for j in p.model.joints if j.movable]) for p in generate_apartment(seed)[1])
+                i += 1
+        run_benchmark(paths, out, command=command, progress=not args.quiet, workers=args.workers)
+    if not args.quiet:
+        print((out / "benchmark.md").read_text())
+    return 0

@@ -1,0 +1,209 @@
+"""The ``houseditto`` argument parser. Config flags are generated from the config dataclasses'
+source (:mod:`houseditto.cli.config_fields`): their help is the field's docstring and default."""
+
+from __future__ import annotations
+
+import argparse
+
+from houseditto.cli import commands as c
+from houseditto.cli.config_fields import Flag, add_flag, constant, preset_names
+
+SCAN = ("houseditto.sim.sensing", "ScanConfig")
+COLLECT = ("houseditto.data.exploration", "CollectConfig")
+MINE = ("houseditto.data.mining", "MineConfig")
+VERIFIER_DATA = ("houseditto.data.verifier_data", "VerifierDataConfig")
+TRAIN_AFFORDANCE = ("houseditto.train.affordance", "AffordanceTrainConfig")
+TRAIN_ARTICULATION = ("houseditto.train.articulation", "ArticulationTrainConfig")
+TRAIN_VERIFIER = ("houseditto.train.verifier", "VerifierTrainConfig")
+ARTICULATION_NET = ("houseditto.models.articulation", "ArticulationNetConfig")
+NMS = ("houseditto.pipeline.hotspots", "NMSConfig")
+SYSTEM = ("houseditto.app", "SystemConfig")
+EXPLORE = ("houseditto.pipeline.explore", "ExploreConfig")
+SPLITS = ["train", "val", "test"]
+
+
+def _categories() -> list[str]:
+    from houseditto.assets.furniture import ARTICULATED
+
+    return list(ARTICULATED)
+
+
+def _scenes_and_workers(s, what: str) -> None:
+    s.add_argument("--split", choices=SPLITS, required=True)
+    s.add_argument("--scenes", type=c.parse_range, required=True, help="scene indices START:END within the split")
+    s.add_argument("--out", required=True, help=f"{what} folder (rerun to resume)")
+    s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+
+
+def _training_flags(t, cfg, points_help: str | None = None, out: Flag | None = None) -> None:
+    for name in ("data", "val"):
+        add_flag(t, Flag(cfg, name))
+    add_flag(t, out or Flag(cfg, "out"))
+    for name in ("epochs", "batch_size", "lr"):
+        add_flag(t, Flag(cfg, name))
+    add_flag(t, Flag(cfg, "n_points", ("--points",), points_help or ""))
+    for name in ("seed", "threads", "max_minutes"):
+        add_flag(t, Flag(cfg, name))
+
+
+def _train(s, common) -> None:
+    train_sub = s.add_subparsers(dest="model", required=True, metavar="MODEL")
+    t = train_sub.add_parser("affordance", parents=[common],
+                             help="the affordance network (self-supervised or annotation labels)")
+    _training_flags(t, TRAIN_AFFORDANCE)
+    labels = constant("houseditto.data.datasets", "AFFORDANCE_LABELS")
+    add_flag(t, Flag(TRAIN_AFFORDANCE, "label"), choices=list(labels))
+    add_flag(t, Flag(TRAIN_AFFORDANCE, "mined"))
+    add_flag(t, Flag(TRAIN_AFFORDANCE, "init", extra="fine-tuning"))
+    add_flag(t, Flag(TRAIN_AFFORDANCE, "blocks_per_scene"))
+    t.set_defaults(func=c.cmd_train_affordance)
+
+    t = train_sub.add_parser("articulation", parents=[common],
+                             help="the Ditto-style articulation network (or an ablation)")
+    add_flag(t, Flag(ARTICULATION_NET, "variant"), choices=list(constant(*ARTICULATION_NET[:1], "VARIANTS")))
+    out = Flag(TRAIN_ARTICULATION, "out", extra="default runs/articulation_VARIANT", show_default=False)
+    _training_flags(t, TRAIN_ARTICULATION, out=out)
+    t.set_defaults(func=c.cmd_train_articulation)
+
+    t = train_sub.add_parser("verifier", parents=[common], help="the hotspot verifier (a second look at each hotspot)")
+    _training_flags(t, TRAIN_VERIFIER)
+    t.set_defaults(func=c.cmd_train_verifier)
+
+
+def _run(s, common) -> None:
+    presets = preset_names("houseditto.app", "PRESETS")
+    s.add_argument("--preset", choices=presets, default="default",
+                   help="named settings (houseditto.app.PRESETS): " + ", ".join(presets) + " (default: default)")
+    s.add_argument("--scene", default=None, help="scene.json (default: the built-in test apartment 0)")
+    s.add_argument("--out", default="out", help="output folder (default out/)")
+    s.add_argument("--scan", default=None, help="a real scan (.ply/.pcd/.npz, metres) instead of a simulated scene")
+    s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
+    s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis (with --scan)")
+    add_flag(s, Flag(EXPLORE, "max_hotspots_tried", ("--max-hotspots",)))
+    add_flag(s, Flag(EXPLORE, "refine_rounds", help="refinement rounds per part"))
+    add_flag(s, Flag(SYSTEM, "geometry", ("--no-geometry",), help="network estimate only (no geometric stage)"),
+             action="store_const", const=False)
+    add_flag(s, Flag(SYSTEM, "noise"), action="store_const", const=True)
+    add_flag(s, Flag(SYSTEM, "seed"))
+    for name in ("affordance_weights", "articulation_weights", "verifier_weights"):
+        add_flag(s, Flag(SYSTEM, name))
+
+
+def _eval(s, common) -> None:
+    s.add_argument("--split", choices=["val", "test"], default="test", help="generated held-out scenes")
+    s.add_argument("--scenes", type=int, default=0, help="number of scenes (default: enough for --min-parts)")
+    s.add_argument("--min-parts", type=int, default=300, help="movable parts to cover (default 300)")
+    s.add_argument("--scenes-dir", default=None, help="a folder of scene.json folders instead of --split")
+    s.add_argument("--workers", type=int, default=2, help="scenes evaluated at once, one process and one "
+                   "thread each (default 2)")
+    s.add_argument("--out", default="results", help="writes OUT/benchmark.md, OUT/benchmark.json and per-scene "
+                   "results in OUT/benchmark_scenes/ (rerun to resume)")
+
+
+def _scene(s, common) -> None:
+    s.add_argument("--seed", type=int, default=0, help="scene index within the split (default 0)")
+    s.add_argument("--split", choices=SPLITS, default="test")
+    s.add_argument("--rooms", type=int, default=None, choices=range(1, 7), metavar="{1..6}",
+                   help="number of rooms (default: from the seed)")
+    s.add_argument("--category", default=None, choices=_categories(), metavar="CATEGORY",
+                   help="write a single object of this category instead: " + ", ".join(_categories()))
+    s.add_argument("--out", required=True, help="output folder")
+
+
+def _scan(s, common) -> None:
+    s.add_argument("scene", help="scene.json or a folder holding one")
+    s.add_argument("--out", required=True, help="output .npz")
+    scan_presets = preset_names("houseditto.sim.sensing", "SCAN_PRESETS")
+    s.add_argument("--preset", choices=scan_presets, default="default",
+                   help="named scan settings (houseditto.sim.sensing.SCAN_PRESETS; default: default); "
+                        "the flags below override it")
+    add_flag(s, Flag(SCAN, "stride_m", ("--stride",)))
+    add_flag(s, Flag(SCAN, "width"))
+    add_flag(s, Flag(SCAN, "height"))
+    add_flag(s, Flag(SCAN, "voxel_m", ("--voxel",)))
+    s.add_argument("--noise", action="store_true", help="apply the sensor-noise model")
+    s.add_argument("--seed", type=int, default=0, help="noise seed")
+
+
+def _collect(s, common) -> None:
+    _scenes_and_workers(s, "dataset")
+    s.add_argument("--executor", choices=["local", "ray"], default="local")
+    for name in c.COLLECT_FLAGS:
+        add_flag(s, Flag(COLLECT, name))
+
+
+def _mine(s, common) -> None:
+    add_flag(s, Flag(MINE, "data"))
+    add_flag(s, Flag(MINE, "weights"))
+    s.add_argument("--scenes", type=c.parse_range, default=None, help="positions START:END in the dataset (all)")
+    s.add_argument("--out", required=True, help="hard-example folder (rerun to resume)")
+    s.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+
+
+def _collect_verifier(s, common) -> None:
+    _scenes_and_workers(s, "verifier data")
+    add_flag(s, Flag(VERIFIER_DATA, "weights"))
+    add_flag(s, Flag(VERIFIER_DATA, "candidates"))
+
+
+def _hotspots(s, common) -> None:
+    s.add_argument("scan", help="a scene scan: .npz from `houseditto scan`, or a .ply/.pcd (metres)")
+    s.add_argument("--out", required=True, help="hotspots.json (world frame, metres)")
+    add_flag(s, Flag(SYSTEM, "affordance_weights", ("--weights",)))
+    add_flag(s, Flag(SYSTEM, "verifier_weights", ("--verifier",)))
+    s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis")
+    add_flag(s, Flag(NMS, "min_score"))
+    add_flag(s, Flag(NMS, "radius_m", ("--radius",)))
+    s.add_argument("--html", default=None, help="viewer page (default: beside --out)")
+
+
+def _data(s, common) -> None:
+    data_sub = s.add_subparsers(dest="data_verb", required=True, metavar="TOOL")
+    d = data_sub.add_parser("stats", parents=[common], help="class balance, per-category counts, motion histograms")
+    d.add_argument("dir", help="a dataset folder written by `houseditto collect`")
+    d.set_defaults(func=c.cmd_data_stats)
+
+
+def _view(s, common) -> None:
+    s.add_argument("cloud", help="a .npz written by `houseditto scan`")
+    s.add_argument("--out", default=None, help="output .html (default: beside the cloud)")
+
+
+VERBS = {
+    "scene": ("generate an apartment (or one object) as DIR/scene.json + URDFs", _scene, c.cmd_scene),
+    "scan": ("scan a scene into a fused point cloud (.npz)", _scan, c.cmd_scan),
+    "collect": ("exploration-driven data collection (resumable)", _collect, c.cmd_collect),
+    "mine": ("hard examples: pull a model's own hotspots on training scans (resumable)", _mine, c.cmd_mine),
+    "collect-verifier": ("the verifier's data: pull the affordance net's hotspots on fresh scenes, keep the scan "
+                         "around each (resumable)", _collect_verifier, c.cmd_collect_verifier),
+    "train": ("train a network (CPU; rerun with the same --out to resume)", _train, None),
+    "hotspots": ("affordance map + point NMS: where to poke a scan", _hotspots, c.cmd_hotspots),
+    "run": ("scan, poke and model a scene: articulation.json, scene.urdf, viewer.html", _run, c.cmd_run),
+    "eval": ("benchmark: the paper's Tables I and II on held-out scenes (resumable)", _eval, c.cmd_eval),
+    "data": ("dataset tools", _data, None),
+    "view": ("write a self-contained HTML viewer of a cloud (.npz)", _view, c.cmd_view),
+}
+"""verb → (help, the function that adds its arguments, its command)."""
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser; ``only``: add the arguments of this verb alone (the others keep just their help
+    line, which is all ``houseditto --help`` shows), so a command line parses without reading every
+    config's source. ``None``: every verb complete."""
+    from houseditto import __version__
+
+    p = argparse.ArgumentParser(
+        prog="houseditto", description="Build the articulation model of an indoor scene by interacting with it.")
+    p.add_argument("--quiet", action="store_true", help="no progress bars or messages")
+    p.add_argument("--version", action="version", version=f"houseditto {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="no progress bars or messages")
+    sub = p.add_subparsers(dest="verb", required=True, metavar="VERB")
+    for verb, (text, populate, command) in VERBS.items():
+        s = sub.add_parser(verb, parents=[common], help=text, description=text)
+        if only is None or only == verb:
+            populate(s, common)
+        if command is not None:
+            s.set_defaults(func=command)
+    return p
