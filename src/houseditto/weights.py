@@ -118,17 +118,16 @@ def load_checked(path: str | Path) -> dict:
 
 @dataclass(frozen=True)
 class LoadedModel:
-    """A checkpoint read for inference.
-
-    ``state``: the network's state dict (float16 tensors of shipped files are cast back by
-    ``load_state_dict``); ``config``: the stored training config (``config["net"]`` is the network's);
-    ``kind``: what the file holds; ``path``: where it was read from.
-    """
+    """A checkpoint read for inference."""
 
     state: dict
+    """The network's state dict (float16 tensors of shipped files are cast back by ``load_state_dict``)."""
     config: dict
+    """The stored training config; ``config["net"]`` is the network's architecture."""
     kind: str
+    """What the file holds: one of :data:`KINDS`."""
     path: str
+    """Where it was read from."""
 
 
 def load_model(path: str | Path, kind: str) -> LoadedModel:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from houseditto.cli import commands as c
+import houseditto.cli.commands as c
 from houseditto.cli.config_fields import Flag, add_flag, constant, preset_names
 
 SCAN = ("houseditto.sim.sensing", "ScanConfig")

@@ -37,9 +37,13 @@ class Hotspot:
     """``point`` (3,) m and ``normal`` (3,) unit, world frame; ``score`` in [0, 1]; ``index`` into the cloud."""
 
     point: np.ndarray
+    """(3,) float64 position (m, world frame)."""
     normal: np.ndarray
+    """(3,) unit surface normal pointing out of the surface, towards the cameras (world frame)."""
     score: float
+    """Affordance (or, once verified, the verifier's) probability in [0, 1]."""
     index: int
+    """Index of the point in the cloud it was found on."""
 
 
 def point_nms(xyz: np.ndarray, scores: np.ndarray, cfg: NMSConfig = NMSConfig()) -> np.ndarray:
