@@ -25,7 +25,7 @@ from houseditto.pipeline.robot import SimRobot
 from houseditto.scan_io import write_ply
 from houseditto.sim.camera import SensorNoise
 from houseditto.sim.oracle import opening_grasps
-from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object
+from houseditto.sim.sensing import TRAINING_SCAN, ObserveConfig, observe_object
 from houseditto.types import ObjectObservation
 
 OUT = Path(__file__).resolve().parent / "recorded_cabinet"
@@ -50,7 +50,7 @@ def main() -> None:
     (OUT / "interactions").mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         scene = load_scene(write_object_scene("base_cabinet", 1, tmp))
-        with SimRobot(scene, ScanConfig(width=320, height=240, voxel_m=0.025), observe, noise=noise, seed=7) as robot:
+        with SimRobot(scene, TRAINING_SCAN, observe, noise=noise, seed=7) as robot:
             scan = robot.scan()
             write_ply(OUT / "scan.ply", to_y_up(scan.xyz), scan.rgb)
             world, records, truth = robot.world, [], []
