@@ -77,6 +77,25 @@ def test_shipped_weights_refuse_a_checksum_mismatch(tmp_path):
     (tmp_path / "affordance.pt").write_bytes(bytes(data))
     with pytest.raises(InputFileError, match="checksum mismatch"):
         load_checked(tmp_path / "affordance.pt")
+    with pytest.raises(InputFileError, match="checksum mismatch"):  # every loader checks beside a SHA256SUMS
+        AffordanceNet.from_checkpoint(tmp_path / "affordance.pt")
+
+
+def test_checkpoints_build_their_net_with_the_stored_inputs(tmp_path):
+    """A run's checkpoint (no SHA256SUMS beside it) loads; its stored block, points and voxel reach the map."""
+    from houseditto.pipeline.affordance_map import BlockConfig
+
+    model = AffordanceNet(TINY_NET)
+    config = {"net": json.loads(json.dumps(TINY_NET.to_dict())), "n_points": 256, "block_m": 1.0, "voxel_m": 0.04}
+    save_checkpoint(tmp_path / "best.pt", {"model": model.state_dict(), "config": config, "kind": "affordance"})
+    back = AffordanceNet.from_checkpoint(tmp_path / "best.pt")
+    resolved = BlockConfig().for_model(back)
+    assert (resolved.n_points, resolved.block_m, resolved.voxel_m) == (256, 1.0, 0.04)
+    assert BlockConfig(n_points=64).for_model(back).n_points == 64  # an explicit setting wins
+    with pytest.raises(InputFileError, match="holds a model of kind 'affordance', expected 'verifier'"):
+        from houseditto.models.verifier import HotspotVerifier
+
+        HotspotVerifier.from_checkpoint(tmp_path / "best.pt")
 
 
 def test_ply_round_trip_and_y_up(tmp_path):

@@ -32,7 +32,7 @@ def test_weights_ship_inside_the_package_and_the_repo_path_still_works():
 
 
 def test_loading_the_wrong_kind_is_refused_in_one_line():
-    with pytest.raises(InputFileError, match="holds a 'verifier' model, expected 'affordance'") as err:
+    with pytest.raises(InputFileError, match="holds a model of kind 'verifier', expected 'affordance'") as err:
         AffordanceNet.from_checkpoint(WEIGHTS / "verifier.pt")
     assert str(WEIGHTS / "verifier.pt") in str(err.value) and "\n" not in str(err.value)
     with pytest.raises(InputFileError, match="expected 'articulation'"):

@@ -144,7 +144,7 @@ def load_model(path: str | Path, kind: str) -> LoadedModel:
     ck = load_checkpoint(path)
     found = ck.get("kind")
     if found is not None and found != kind:
-        raise InputFileError(path, f"holds a {found!r} model, expected {kind!r}")
+        raise InputFileError(path, f"holds a model of kind {found!r}, expected {kind!r}")
     config = ck.get("config") or {}
     if not isinstance(config, dict):
         raise InputFileError(path, "stored config is not a dict")
