@@ -14,8 +14,8 @@ from houseditto.pipeline.affordance_map import BlockConfig, block_centres, predi
 from houseditto.pipeline.hotspots import NMSConfig, point_nms
 from houseditto.scan_io import load_scan, read_ply, write_ply
 from houseditto.train.affordance import average_precision, f1_at
-from houseditto.train.checkpoint import load_checked, save_checkpoint, write_sha256sums
 from houseditto.types import PointCloud
+from houseditto.weights import load_checked, save_checkpoint, write_sha256sums
 
 TINY_NET = AffordanceNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (0.4,), (8,), ((32, 32),))),
                                fp_widths=((32,), (16,)), head_width=16)
@@ -49,7 +49,7 @@ def test_point_nms_keeps_local_maxima_above_threshold():
 def test_blocks_cover_every_point():
     rng = np.random.default_rng(0)
     xy = rng.uniform([0, 0], [7.3, 4.1], (5000, 2))
-    cfg = BlockConfig()
+    cfg = BlockConfig().for_model(None)  # the untrained net's inputs: 1.5 m blocks
     c = block_centres(xy, cfg)
     covered = np.zeros(len(xy), bool)
     for centre in c:
@@ -77,6 +77,25 @@ def test_shipped_weights_refuse_a_checksum_mismatch(tmp_path):
     (tmp_path / "affordance.pt").write_bytes(bytes(data))
     with pytest.raises(InputFileError, match="checksum mismatch"):
         load_checked(tmp_path / "affordance.pt")
+    with pytest.raises(InputFileError, match="checksum mismatch"):  # every loader checks beside a SHA256SUMS
+        AffordanceNet.from_checkpoint(tmp_path / "affordance.pt")
+
+
+def test_checkpoints_build_their_net_with_the_stored_inputs(tmp_path):
+    """A run's checkpoint (no SHA256SUMS beside it) loads; its stored block, points and voxel reach the map."""
+    from houseditto.pipeline.affordance_map import BlockConfig
+
+    model = AffordanceNet(TINY_NET)
+    config = {"net": json.loads(json.dumps(TINY_NET.to_dict())), "n_points": 256, "block_m": 1.0, "voxel_m": 0.04}
+    save_checkpoint(tmp_path / "best.pt", {"model": model.state_dict(), "config": config, "kind": "affordance"})
+    back = AffordanceNet.from_checkpoint(tmp_path / "best.pt")
+    resolved = BlockConfig().for_model(back)
+    assert (resolved.n_points, resolved.block_m, resolved.voxel_m) == (256, 1.0, 0.04)
+    assert BlockConfig(n_points=64).for_model(back).n_points == 64  # an explicit setting wins
+    with pytest.raises(InputFileError, match="holds a model of kind 'affordance', expected 'verifier'"):
+        from houseditto.models.verifier import HotspotVerifier
+
+        HotspotVerifier.from_checkpoint(tmp_path / "best.pt")
 
 
 def test_ply_round_trip_and_y_up(tmp_path):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from houseditto.eval.tables import benchmark_markdown, coverage, tables
 from houseditto.eval.scene_match import match_parts, part_errors
+from houseditto.eval.tables import benchmark_markdown, coverage, tables
 from houseditto.pipeline.scene_model import DiscoveredPart
 from houseditto.types import JointSpec
 

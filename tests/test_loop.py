@@ -18,7 +18,8 @@ from houseditto.conventions import axis_angle_error
 from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.loop import ExploreConfig, PartBook, StopReason, TrialStatus, explore_hotspots, try_hotspot
 from houseditto.pipeline.loop.queue import HotspotQueue
-from houseditto.types import Observation, PointCloud, PullObservation
+from houseditto.robot import Observation
+from houseditto.types import PointCloud, PullObservation
 
 HINGE = np.array([0.02, 0.0, 0.0])
 LIMIT_RAD = np.pi / 2

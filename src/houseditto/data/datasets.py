@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.conventions import REVOLUTE
-from houseditto.data.storage import load_shard, read_manifest
+from houseditto.data.storage import dataset_seeds, load_shard
 
 
 @dataclass(frozen=True)
@@ -23,8 +23,11 @@ class Augment:
     ``dropout``: up to this fraction of points dropped before resampling."""
 
     rotate_z: bool = True
+    """Rotate each sample by a uniform yaw in ±π about world z."""
     jitter_m: float = 0.003
+    """σ of the per-point position noise (m, clipped at 3σ)."""
     dropout: float = 0.2
+    """Up to this fraction of points is dropped before resampling."""
 
 
 NO_AUGMENT = Augment(rotate_z=False, jitter_m=0.0, dropout=0.0)
@@ -50,10 +53,6 @@ def _resample(n_have: int, n_want: int, rng, dropout: float, must=None) -> np.nd
     if len(out) < n_want:  # pad by repeating points
         out = np.concatenate([out, rng.choice(out, n_want - len(out), replace=True)])
     return out
-
-
-def dataset_seeds(root: str | Path) -> list[int]:
-    return [int(s.split("_")[1]) for s in read_manifest(root)["shards"]]
 
 
 AFFORDANCE_LABELS = ("tried", "tried-static", "annotation")

@@ -14,7 +14,8 @@ import numpy as np
 
 from houseditto.pipeline.consensus import consensus
 from houseditto.pipeline.geometric import GeometryConfig, refine_with_geometry
-from houseditto.types import Interaction, JointEstimate
+from houseditto.robot import Interaction
+from houseditto.types import JointEstimate
 
 
 class ArticulationEstimator:

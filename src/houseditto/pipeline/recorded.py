@@ -24,7 +24,7 @@ import numpy as np
 from houseditto.errors import InputFileError
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.scene_model import DiscoveredPart
-from houseditto.types import Interaction, Observation
+from houseditto.robot import Interaction, Observation
 
 RECORDED_FORMAT_VERSION = 1
 

@@ -1,4 +1,4 @@
-"""A robot in a simulated scene: the :class:`~houseditto.types.Robot` protocol over PyBullet.
+"""A robot in a simulated scene: the :class:`~houseditto.robot.Robot` protocol over PyBullet.
 
 :class:`SimRobot` wraps a simulated scene (:class:`~houseditto.sim.world.PyBulletWorld`, the
 floating-ball gripper and the cameras). The pipeline only reads what a robot observes — clouds
@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from houseditto.robot import Observation
 from houseditto.sim.camera import SensorNoise
 from houseditto.sim.gripper import FloatingBallGripper, PullConfig
 from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object, scan_scene
-from houseditto.types import Observation, PullObservation, ScenePointCloud
+from houseditto.types import PullObservation, ScenePointCloud
 
 SEED_RANGE = 1 << 31
 """Noise seeds are drawn from [0, SEED_RANGE)."""

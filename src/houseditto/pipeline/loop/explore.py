@@ -22,7 +22,7 @@ from houseditto.pipeline.loop.refine import refine
 from houseditto.pipeline.loop.rounds import estimate_round, part_from_rounds
 from houseditto.pipeline.loop.trial import TrialStatus, try_hotspot
 from houseditto.pipeline.scene_model import DiscoveredPart
-from houseditto.types import Robot
+from houseditto.robot import Robot
 
 
 class StopReason(StrEnum):

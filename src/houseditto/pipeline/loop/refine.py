@@ -18,7 +18,8 @@ from houseditto.conventions import PRISMATIC, axis_angle_error, closest_point_on
 from houseditto.pipeline.geometric import motion_of
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.loop.rounds import Round, estimate_round, mobile_segment
-from houseditto.types import Interaction, JointEstimate, Robot
+from houseditto.robot import Interaction, Robot
+from houseditto.types import JointEstimate
 
 
 def refinement_grasp(est: JointEstimate, before_xyz: np.ndarray, after_xyz: np.ndarray, contact,

@@ -16,7 +16,8 @@ import numpy as np
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, closest_point_on_line, unit
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord
-from houseditto.types import Interaction, JointEstimate, JointSource
+from houseditto.robot import Interaction
+from houseditto.types import JointEstimate, JointSource
 
 
 @dataclass(frozen=True)

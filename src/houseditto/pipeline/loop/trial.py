@@ -15,8 +15,9 @@ import numpy as np
 
 from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.loop.config import ExploreConfig
+from houseditto.robot import Interaction, Robot
 from houseditto.sim.gripper import pull_directions
-from houseditto.types import Interaction, PullObservation, Robot
+from houseditto.types import PullObservation
 
 
 class TrialStatus(StrEnum):
