@@ -18,7 +18,7 @@ TRAIN_VERIFIER = ("houseditto.train.verifier", "VerifierTrainConfig")
 ARTICULATION_NET = ("houseditto.models.articulation", "ArticulationNetConfig")
 NMS = ("houseditto.pipeline.hotspots", "NMSConfig")
 SYSTEM = ("houseditto.pipeline.system", "SystemConfig")
-EXPLORE = ("houseditto.pipeline.explore", "ExploreConfig")
+EXPLORE = ("houseditto.pipeline.loop.config", "ExploreConfig")
 SPLITS = ["train", "val", "test"]
 
 
