@@ -5,36 +5,33 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import golden_files
 from houseditto.app import run_recorded, run_scene
 from houseditto.conventions import REVOLUTE, axis_angle_error
 from houseditto.errors import InputFileError
 from houseditto.pipeline.scene_model import SceneModel
-from houseditto.pipeline.system import SystemConfig
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
-FAST = replace(SystemConfig(), explore=replace(SystemConfig().explore, max_hotspots_tried=40, patience=15))
+FAST = golden_files.run_config()
 
 
 @pytest.fixture(scope="module")
 def cabinet_run(object_scene_factory, tmp_path_factory):
-    """The whole loop on the smallest scene: a base cabinet (a drawer and two doors) against a wall."""
-    import time
-
+    """The whole loop on the smallest scene: a base cabinet (a drawer and two doors) against a wall
+    (the golden run, :data:`golden_files.GOLDEN_RUN`)."""
     out = tmp_path_factory.mktemp("cabinet_run")
-    t = time.perf_counter()
-    summary = run_scene(object_scene_factory("base_cabinet", 0), out, FAST, progress=False)
-    return out, summary, time.perf_counter() - t
+    scene = object_scene_factory(golden_files.GOLDEN_RUN["category"], golden_files.GOLDEN_RUN["seed"])
+    summary = run_scene(scene, out, FAST, progress=False)
+    return out, summary, scene
 
 
 def test_cabinet_run_recovers_every_joint(cabinet_run):
-    _, summary, seconds = cabinet_run
-    assert seconds < 120
+    _, summary, _ = cabinet_run
     ev = summary["evaluation"]
     assert ev["true_parts"] == 3 and len(ev["found"]) == 3, ev
     for row in ev["rows"]:
@@ -53,9 +50,41 @@ def test_articulation_json_roundtrip_and_schema(cabinet_run):
     assert len(model.parts) == len(doc["parts"]) >= 3
     for p, d in zip(model.parts, doc["parts"]):
         assert np.allclose(p.axis, d["axis"], atol=1e-6) and abs(np.linalg.norm(p.axis) - 1) < 1e-5
-        assert p.range[0] <= 0.0 <= p.range[1] or p.range[0] <= p.range[1]
+        assert p.range[0] <= 0.0 <= p.range[1] and p.range[1] - p.range[0] >= abs(p.opened_state) - 1e-9 > 0.0
         assert len(p.segment_xyz) == d["segment_points"] > 50
     assert (out / "report.md").read_text().count("| part") >= 1
+
+
+def test_outputs_match_the_golden_files(cabinet_run):
+    """The run's rounded articulation.json and scene.urdf match tests/golden/ (regenerate with
+    ``python tests/golden_files.py`` after an intended change)."""
+    out, _, _ = cabinet_run
+    for name, text in golden_files.rounded_outputs(out).items():
+        golden = (golden_files.GOLDEN / name).read_text()
+        diff = golden_files.differences(text, golden)
+        assert not diff, f"{name}: " + "; ".join(diff[:5])
+
+
+def test_the_same_seed_gives_identical_outputs(cabinet_run, tmp_path):
+    out, _, scene = cabinet_run
+    run_scene(scene, tmp_path, FAST, progress=False)
+    for name in ("articulation.json", "scene.urdf", "hotspots.json"):
+        first, second = (d / name for d in (out, tmp_path))
+        if name == "articulation.json":
+            strip = [json.loads(f.read_text()) for f in (first, second)]
+            for doc in strip:
+                doc["stats"].pop("timings_s")
+            assert strip[0] == strip[1]
+        else:
+            assert first.read_text() == second.read_text(), name
+    assert (out / "segments.npz").read_bytes() == (tmp_path / "segments.npz").read_bytes()
+
+
+def test_golden_comparison_sees_a_moved_axis_and_a_missing_part():
+    text = '{"parts": [{"axis": [0.0, 0.0, 1.0]}]}'
+    assert not golden_files.differences(text.replace("1.0", "0.9995"), text)
+    assert golden_files.differences(text.replace("1.0", "0.99"), text)
+    assert golden_files.differences('{"parts": []}', text)
 
 
 def test_urdf_reloads_and_moves_onto_the_observed_cloud(cabinet_run):

@@ -26,8 +26,13 @@ def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
     first = train_affordance(cfg, progress=False)
     assert [h["epoch"] for h in first] == [1]
     resumed = train_affordance(replace(cfg, epochs=2), progress=False)
-    assert [h["epoch"] for h in resumed] == [1, 2] and json.dumps(resumed[0]) == json.dumps(first[0])
+    assert [h["epoch"] for h in resumed] == [1, 2]
     assert json.loads((tmp_path / "run" / "history.json").read_text())[-1]["epoch"] == 2
+    # resuming is training on: two epochs in one go give the same second epoch and the same weights
+    straight = train_affordance(replace(cfg, epochs=2, out=str(tmp_path / "straight")), progress=False)
+    assert straight[1]["train_loss"] == resumed[1]["train_loss"]
+    a, b = (AffordanceNet.from_checkpoint(tmp_path / d / "last.pt") for d in ("run", "straight"))
+    assert all(np.array_equal(x.detach().numpy(), y.detach().numpy()) for x, y in zip(a.parameters(), b.parameters()))
     model = AffordanceNet.from_checkpoint(tmp_path / "run" / "best.pt")
     assert sum(p.numel() for p in model.parameters()) > 0
     assert 0.0 <= resumed[-1]["val_ap"] <= 1.0 and np.isfinite(resumed[-1]["train_loss"])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -155,7 +154,7 @@ def test_verifier_data_resumes_and_refuses_another_config(verifier_data, tmp_pat
 def test_verifier_trains_resumes_and_verifies(verifier_data, tmp_path):
     from houseditto.data.verifier_data import VerifierCrops
     from houseditto.models.verifier import HotspotVerifier
-    from houseditto.pipeline.verifier import verified_hotspots
+    from houseditto.pipeline.verifier import verified_hotspots, verify_scores
     from houseditto.train.checkpoint import ship_checkpoint
     from houseditto.train.verifier import VerifierTrainConfig, train_verifier
 
@@ -169,14 +168,17 @@ def test_verifier_trains_resumes_and_verifies(verifier_data, tmp_path):
                               batch_size=4, n_points=256, max_hotspots=8)
     h = train_verifier(cfg, progress=False)
     assert len(h) == 1 and 0.0 <= h[0]["val_ap"] <= 1.0 and h[0]["affordance_hotspots"] == 8
-    again = train_verifier(cfg, progress=False)  # finished: a rerun resumes, trains nothing
-    assert [e["train_loss"] for e in again] == [e["train_loss"] for e in h]
+    written = (tmp_path / "run" / "last.pt").stat().st_mtime_ns
+    again = train_verifier(cfg, progress=False)  # finished: a rerun resumes and trains nothing
+    assert len(again) == 1 and (tmp_path / "run" / "last.pt").stat().st_mtime_ns == written
     ship_checkpoint(tmp_path / "run" / "best.pt", tmp_path / "verifier.pt")
     model = HotspotVerifier.from_checkpoint(tmp_path / "verifier.pt")
     xyz, rgb = _wall_with_step()
     cands = [Hotspot(np.array([0.0, y, 1.0]), np.array([1.0, 0.0, 0.0]), 0.9 - 0.1 * k, k)
              for k, y in enumerate((-0.6, -0.2, 0.2, 0.6))]
-    kept = verified_hotspots(model, xyz, rgb, cands, np.array([[2.0, 0, 1.5]]), max_hotspots=3)
-    assert len(kept) <= 3 and all(h.score >= 0.5 for h in kept)
-    assert all(x.score >= y.score for x, y in pairwise(kept))
-    assert {h.index for h in kept} <= {0, 1, 2, 3}
+    eyes = np.array([[2.0, 0, 1.5]])
+    kept = verified_hotspots(model, xyz, rgb, cands, eyes, max_hotspots=3)
+    scores = verify_scores(model, xyz, rgb, cands, eyes)
+    want = [int(k) for k in np.argsort(-scores, kind="stable") if scores[k] >= 0.5][:3]
+    assert [h.index for h in kept] == want  # the candidates scoring ≥ 0.5, best first, at most 3
+    assert [h.score for h in kept] == pytest.approx(scores[want].tolist())

@@ -26,6 +26,7 @@ from houseditto.pipeline.system import (
     load_estimator,
     load_verifier,
     scene_hotspots,
+    scene_tiles,
     static_points,
 )
 
@@ -69,7 +70,8 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         write_affordance_viewer(scan, scores, hotspots, out / "hotspots.html", f"{scene.name}: hotspots")
         _stage(progress, f"{len(hotspots)} hotspots; interacting")
         t = time.perf_counter()
-        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress)
+        tiles = scene_tiles(scan, scores, cfg)
+        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles)
         timings["interaction_s"] = time.perf_counter() - t
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)

@@ -135,10 +135,12 @@ def screw_from_motion(r: np.ndarray, t: np.ndarray, centre, revolute_min_rad: fl
     return Screw(REVOLUTE, u, q, angle)
 
 
-def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndarray | None = None) -> np.ndarray:
+def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndarray | None = None,
+                     with_curvature: bool = False):
     """Unit normals by PCA of the ``k`` nearest neighbours, flipped towards the nearest of the camera
     ``eyes`` (V, 3) that saw the cloud (metres, world frame). ``at``: indices of the points to
-    compute (default all); returns (len(at), 3)."""
+    compute (default all); returns (len(at), 3) — and, ``with_curvature``, each neighbourhood's surface
+    variation λ₀ / (λ₀ + λ₁ + λ₂) (0 on a plane, 1/3 at most; high at creases and corners)."""
     from scipy.spatial import cKDTree
 
     xyz = np.asarray(xyz, dtype=np.float64)
@@ -147,10 +149,12 @@ def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndar
     _, idx = cKDTree(xyz).query(query, k=k)
     nb = xyz[idx] - xyz[idx].mean(axis=1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", nb, nb)
-    _, vecs = np.linalg.eigh(cov)
+    vals, vecs = np.linalg.eigh(cov)
     normals = vecs[:, :, 0]
     eyes = np.asarray(eyes, dtype=np.float64).reshape(-1, 3)
     nearest = eyes[cKDTree(eyes).query(query)[1]]
     flip = np.einsum("ni,ni->n", normals, nearest - query) < 0
     normals[flip] *= -1
+    if with_curvature:
+        return normals, vals[:, 0] / np.maximum(vals.sum(axis=1), 1e-12)
     return normals

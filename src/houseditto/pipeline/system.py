@@ -115,3 +115,13 @@ def static_points(scan, parts, margin_m: float) -> np.ndarray:
     from houseditto.pipeline.scene_model import near_segments
 
     return ~near_segments(scan.xyz, parts, margin_m)
+
+
+def scene_tiles(scan, scores: np.ndarray, cfg: SystemConfig) -> list | None:
+    """The coverage phase's tiles of ``scan`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`),
+    or None when the coverage phase is off."""
+    from houseditto.pipeline.loop.coverage import coverage_tiles
+
+    if not cfg.explore.coverage.enabled:
+        return None
+    return coverage_tiles(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.explore.coverage)

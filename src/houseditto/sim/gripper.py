@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houseditto.conventions import quat_to_matrix, unit
+from houseditto.conventions import PULL_M, quat_to_matrix, unit
 from houseditto.types import PullObservation, PullResult, PullTruth
 
 BALL_RADIUS_M = 0.015
@@ -23,7 +23,7 @@ BALL_RADIUS_M = 0.015
 class PullConfig:
     """One compliant pull of the floating ball (metres, newtons, simulation steps)."""
 
-    distance_m: float = 0.3
+    distance_m: float = PULL_M
     """Contact path length to pull before stopping (m)."""
     lead_m: float = 0.02
     """The driving target is kept this far ahead of the contact along the pull direction (m)."""

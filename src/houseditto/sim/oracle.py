@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houseditto.conventions import closest_point_on_line, quat_to_matrix, unit
+from houseditto.conventions import PULL_M, closest_point_on_line, quat_to_matrix, unit
 from houseditto.geometry import estimate_normals
 from houseditto.types import JointSpec, ObjectObservation
 
@@ -51,7 +51,7 @@ def opening_grasps(obs: ObjectObservation, part: int, joint: JointSpec, limit: i
     return out
 
 
-def pull_open(gripper, obs: ObjectObservation, part: int, joint: JointSpec, distance_m: float = 0.3):
+def pull_open(gripper, obs: ObjectObservation, part: int, joint: JointSpec, distance_m: float = PULL_M):
     """Try the :func:`opening_grasps` candidates in order until one grasps; the first grasped
     :class:`~houseditto.types.PullResult`, or None when no candidate had room."""
     for point, normal, direction in opening_grasps(obs, part, joint):

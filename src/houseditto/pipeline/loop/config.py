@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from houseditto.conventions import PULL_M
 from houseditto.pipeline.hotspots import NMSConfig
+from houseditto.pipeline.loop.coverage import CoverageConfig
 
 
 @dataclass(frozen=True)
@@ -15,7 +17,7 @@ class ExploreConfig:
     """Point NMS of the hotspots the loop may try (it looks at up to 1000: the queue, not the map, decides)."""
     directions: tuple[str, ...] = ("backward", "left", "right")
     """Pull directions tried at a hotspot, in order, relative to its surface normal (the paper's three)."""
-    pull_m: float = 0.3
+    pull_m: float = PULL_M
     """How far the gripper's contact is pulled at a hotspot (m)."""
     moved_m: float = 0.05
     """A pull moved something when the contact travelled at least this far (m)."""
@@ -76,3 +78,5 @@ class ExploreConfig:
     """Facing the same way: normals within this angle (degrees)."""
     spread_cell_m: float = 1.0
     """Floor cell size of the spread order (0: best score first over the whole scene)."""
+    coverage: CoverageConfig = field(default_factory=CoverageConfig)
+    """After the hotspots: the planar regions no hotspot reached (:mod:`~houseditto.pipeline.loop.coverage`)."""

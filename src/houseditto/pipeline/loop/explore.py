@@ -5,8 +5,10 @@ For each hotspot from the queue (:mod:`~houseditto.pipeline.loop.queue`) not on 
 (:func:`~houseditto.pipeline.loop.trial.try_hotspot`); a success is estimated and refined
 (:mod:`~houseditto.pipeline.loop.refine`) into a part (:func:`~houseditto.pipeline.loop.rounds.part_from_rounds`),
 filed as new or merged into the one it is. The scene is reset to its scanned state after every
-hotspot. The loop stops when the queue is empty, after ``max_hotspots_tried`` tries, or after
-``patience`` tries in a row found no new part; the log says which.
+hotspot. The hotspot phase ends when the queue is empty or after ``patience`` tries in a row found no
+new part; then the coverage phase (:mod:`~houseditto.pipeline.loop.coverage`) tries the planar regions
+no part covers yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent.
+``max_hotspots_tried`` bounds the tries of both phases. The log says why each phase ended.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from enum import StrEnum
 
 from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.loop.config import ExploreConfig
+from houseditto.pipeline.loop.coverage import Tile
 from houseditto.pipeline.loop.partbook import PartBook
 from houseditto.pipeline.loop.queue import HotspotQueue
 from houseditto.pipeline.loop.refine import refine
@@ -29,6 +32,9 @@ class StopReason(StrEnum):
     EXHAUSTED = "every hotspot handled"
     BUDGET = "max_hotspots_tried reached"
     PATIENCE = "patience: no new part in a row of tries"
+    COVERED = "every planar region tried or covered by a found part"
+    COVERAGE_BUDGET = "coverage.max_tries reached"
+    NO_COVERAGE = "coverage off"
 
 
 @dataclass
@@ -43,7 +49,13 @@ class ExploreLog:
     merged: int = 0
     pulls: int = 0
     new_part_at: list = field(default_factory=list)
-    stop_reason: StopReason = StopReason.EXHAUSTED
+    hotspots_end: StopReason = StopReason.EXHAUSTED
+    """Why the hotspot phase ended."""
+    stop_reason: StopReason = StopReason.NO_COVERAGE
+    """Why the loop stopped."""
+    coverage_tiles: int = 0
+    coverage_tried: int = 0
+    coverage_parts: int = 0
 
     @property
     def precision(self) -> float:
@@ -55,8 +67,9 @@ class ExploreLog:
                 "interaction_precision": self.precision, "skipped_on_found_part": self.skipped_on_part,
                 "deferred_near_failure": self.deferred, "no_room": self.no_room,
                 "merged_into_found_part": self.merged, "pulls": self.pulls,
-                "new_part_at_try": self.new_part_at, "stop_reason": str(self.stop_reason),
-                "stopped_by_patience": self.stop_reason == StopReason.PATIENCE}
+                "new_part_at_try": self.new_part_at, "hotspots_end": str(self.hotspots_end),
+                "stop_reason": str(self.stop_reason), "coverage_tiles": self.coverage_tiles,
+                "coverage_tried": self.coverage_tried, "coverage_new_parts": self.coverage_parts}
 
 
 def _stop(log: ExploreLog, cfg: ExploreConfig) -> StopReason | None:
@@ -81,33 +94,69 @@ def explore_part(robot: Robot, estimator, h: Hotspot, cfg: ExploreConfig, part_i
     return part_from_rounds(rounds, part_id, cfg, at_limit)
 
 
-def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: ExploreConfig,
-                     progress: bool = False) -> tuple[list[DiscoveredPart], ExploreLog]:
-    """Run the interaction loop (module docstring) over ``hotspots`` (best first)."""
+def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: ExploreConfig, progress: bool = False,
+                     tiles: list[Tile] | None = None) -> tuple[list[DiscoveredPart], ExploreLog]:
+    """Run the interaction loop (module docstring) over ``hotspots`` (best first), then over the
+    coverage ``tiles`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`; None: no coverage phase)."""
     from tqdm import tqdm
 
     queue, book, log = HotspotQueue(hotspots, cfg), PartBook(cfg), ExploreLog()
     bar = tqdm(total=len(hotspots), desc="interact", unit="hotspot", disable=not progress)
-    while (h := queue.pop()) is not None:
-        bar.update()
-        if (reason := _stop(log, cfg)) is not None:
-            log.stop_reason = reason
-            break
-        if book.covers(h.point):
-            log.skipped_on_part += 1
-            continue
+
+    def attempt(h: Hotspot) -> bool:
+        """Try ``h`` and file what it moved; whether it found a new part."""
         log.tried += 1
         part = explore_part(robot, estimator, h, cfg, len(book.parts), log)
+        new = part is not None and book.add(part)
         if part is None:
             queue.failed(h)
-        elif book.add(part):
+        elif new:
             log.new_part_at.append(log.tried)
         else:
             log.merged += 1
         robot.reset()
         bar.set_postfix(tried=log.tried, parts=len(book.parts), skipped=log.skipped_on_part)
+        return new
+
+    while (h := queue.pop()) is not None:
+        bar.update()
+        if (reason := _stop(log, cfg)) is not None:
+            log.hotspots_end = reason
+            break
+        if book.covers(h.point):
+            log.skipped_on_part += 1
+            continue
+        attempt(h)
     bar.close()
+    log.stop_reason = log.hotspots_end
+    if log.hotspots_end != StopReason.BUDGET and tiles is not None and cfg.coverage.enabled:
+        log.coverage_tiles = len(tiles)
+        log.stop_reason = _cover(tiles, book, queue, log, cfg, attempt, progress)
     log.deferred = queue.deferred
     parts, merges = book.consolidated()
     log.merged += merges
     return parts, log
+
+
+def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreLog, cfg: ExploreConfig,
+           attempt, progress: bool) -> StopReason:
+    """The coverage phase: up to ``tries_per_tile`` grasps of every tile no found part covers."""
+    from tqdm import tqdm
+
+    for tile in tqdm(tiles, desc="coverage", unit="tile", disable=not progress):
+        given = 0
+        for g in tile.grasps:
+            if given >= cfg.coverage.tries_per_tile or book.covers(tile.centre):
+                break
+            if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
+                return StopReason.BUDGET
+            if log.coverage_tried >= cfg.coverage.max_tries:
+                return StopReason.COVERAGE_BUDGET
+            if book.covers(g.point) or queue.near_failure(g, cfg.coverage.skip_failure_m):
+                continue
+            given += 1
+            log.coverage_tried += 1
+            if attempt(g):
+                log.coverage_parts += 1
+                break
+    return StopReason.COVERED

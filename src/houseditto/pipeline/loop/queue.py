@@ -45,12 +45,16 @@ class HotspotQueue:
         self.deferred = 0
         self._cos_defer = np.cos(np.deg2rad(cfg.defer_normal_deg))
 
+    def near_failure(self, h: Hotspot, radius_m: float) -> bool:
+        """Whether ``h`` faces the way of a failed hotspot within ``radius_m``."""
+        near = np.linalg.norm(self.failed_points - h.point, axis=1) < radius_m
+        return bool(np.any(near & (self.failed_normals @ h.normal > self._cos_defer)))
+
     def pop(self) -> Hotspot | None:
         """The next hotspot to consider, or None when every one has been handed out."""
         while self.fresh:
             h = self.fresh.popleft()
-            near = np.linalg.norm(self.failed_points - h.point, axis=1) < self.cfg.defer_near_failure_m
-            if np.any(near & (self.failed_normals @ h.normal > self._cos_defer)):
+            if self.near_failure(h, self.cfg.defer_near_failure_m):
                 self.later.append(h)
                 self.deferred += 1
                 continue
