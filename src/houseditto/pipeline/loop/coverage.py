@@ -8,8 +8,9 @@ region of a front's size (``min_area_m2`` to ``max_area_m2``; not at floor level
 of at most ``tile_m`` across (a row of coplanar doors is one region, a tile per door or so). Each tile
 offers a few grasps: its best-scored point, then points ``edge_inset_m`` inside its left, right and top
 edges at mid-height (handles sit near the edge opposite a hinge, and a drawer or lid is pulled by its
-top or front edge). Tiles are tried best map score first (fronts before upward-facing tops on a tie);
-each gets at most ``tries_per_tile`` tries, none once a found part covers it.
+top or front edge). Tiles are tried in passes, best map score first (fronts before upward-facing tops on
+a tie): each tile's best grasp, then every tile's next, up to ``tries_per_tile`` each and none once a
+found part covers the tile; a grasp close to a failed try facing its way is skipped.
 """
 
 from __future__ import annotations
@@ -53,9 +54,9 @@ class CoverageConfig:
     edge_inset_m: float = 0.05
     """Edge grasps lie this far inside the tile's edge."""
     tries_per_tile: int = 3
-    """At most this many tries per tile."""
-    max_tries: int = 400
-    """The coverage phase stops after this many tries in all."""
+    """At most this many tries per tile: in passes, every tile's best grasp first, then their second ..."""
+    max_tries: int = 150
+    """The coverage phase stops after this many tries in all (≈ 3 minutes of a 2-core machine)."""
     skip_failure_m: float = 0.08
     """A grasp this close to a failed try facing its way is skipped (the same place, pulled again)."""
     up_cos: float = 0.7

@@ -16,6 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+import numpy as np
+
 from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.loop.coverage import Tile
@@ -140,23 +142,24 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
 
 def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreLog, cfg: ExploreConfig,
            attempt, progress: bool) -> StopReason:
-    """The coverage phase: up to ``tries_per_tile`` grasps of every tile no found part covers."""
+    """The coverage phase, in passes: every tile no found part covers gets its next grasp (its best
+    first), up to ``tries_per_tile`` grasps each."""
     from tqdm import tqdm
 
-    for tile in tqdm(tiles, desc="coverage", unit="tile", disable=not progress):
-        given = 0
-        for g in tile.grasps:
-            if given >= cfg.coverage.tries_per_tile or book.covers(tile.centre):
-                break
-            if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
-                return StopReason.BUDGET
-            if log.coverage_tried >= cfg.coverage.max_tries:
-                return StopReason.COVERAGE_BUDGET
-            if book.covers(g.point) or queue.near_failure(g, cfg.coverage.skip_failure_m):
+    given = np.zeros(len(tiles), int)
+    for _ in tqdm(range(cfg.coverage.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
+        for k, tile in enumerate(tiles):
+            if book.covers(tile.centre):
                 continue
-            given += 1
-            log.coverage_tried += 1
-            if attempt(g):
-                log.coverage_parts += 1
+            for g in tile.grasps[given[k]:]:
+                given[k] += 1
+                if book.covers(g.point) or queue.near_failure(g, cfg.coverage.skip_failure_m):
+                    continue
+                if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
+                    return StopReason.BUDGET
+                if log.coverage_tried >= cfg.coverage.max_tries:
+                    return StopReason.COVERAGE_BUDGET
+                log.coverage_tried += 1
+                log.coverage_parts += attempt(g)
                 break
     return StopReason.COVERED
