@@ -4,7 +4,8 @@ A generated apartment is written as a ``scene.json`` (:mod:`houseditto.assets.sc
 URDF per object and ``ground_truth.json`` (every movable joint, world frame). World frame: metres, z
 up, floor at z = 0, the apartment's rooms in the quadrant x, y ≥ 0.
 
-Seeds define splits: :data:`SPLIT_SEED_BASE` keeps train / val / test seeds disjoint.
+Seeds define splits (:mod:`houseditto.assets.splits`: train, val, dev-test, the sealed test split, and
+the demo apartment outside them all).
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ import numpy as np
 
 from houseditto.assets.furniture import CATEGORIES, build
 from houseditto.assets.scene_spec import SceneObject, SceneSpec
+from houseditto.assets.splits import DEMO_SEED as DEMO_SEED  # re-exported: the splits live in assets.splits
+from houseditto.assets.splits import SPLIT_SEED_BASE as SPLIT_SEED_BASE
+from houseditto.assets.splits import split_seed as split_seed
 from houseditto.assets.urdf_model import ArticulatedModel, Box, Link
 from houseditto.conventions import yaw_to_quat
 from houseditto.io_utils import atomic_write_json, atomic_write_text
@@ -23,7 +27,6 @@ from houseditto.io_utils import atomic_write_json, atomic_write_text
 WALL_H_M = 2.6
 WALL_T_M = 0.1
 DOORWAY_W_M = 1.0
-SPLIT_SEED_BASE = {"train": 0, "val": 1_000_000, "test": 2_000_000}
 MAX_MOVABLE, MIN_MOVABLE = 40, 5
 
 ROOM_TYPES = ("kitchen", "bedroom", "living_room", "bathroom", "bedroom", "living_room")
@@ -37,15 +40,6 @@ WISHLIST = {
                     "drawer_chest", "base_cabinet", "wall_cabinet"],
     "bathroom": ["toilet", "base_cabinet", "wall_cabinet", "drawer_chest"],
 }
-
-
-def split_seed(split: str, index: int) -> int:
-    """Scene seed of scene ``index`` of a split; the splits never share a seed."""
-    if split not in SPLIT_SEED_BASE:
-        raise ValueError(f"unknown split {split!r}; choose from {', '.join(SPLIT_SEED_BASE)}")
-    if not 0 <= index < 1_000_000:
-        raise ValueError(f"scene index {index} out of range [0, 1000000)")
-    return SPLIT_SEED_BASE[split] + index
 
 
 @dataclass(frozen=True)

@@ -210,14 +210,26 @@ def cmd_run(args) -> int:
 def cmd_eval(args) -> int:
     import shlex
     import tempfile
+    from dataclasses import replace
 
     from houseditto.assets.apartment import generate_apartment, split_seed, write_apartment
     from houseditto.assets.scene_spec import resolve_scene_path
     from houseditto.errors import InputFileError
-    from houseditto.eval.benchmark import run_benchmark
+    from houseditto.eval.benchmark import BenchmarkConfig, run_benchmark
+    from houseditto.eval.executors import ExecutorConfig
+    from houseditto.eval.report import write_report
 
+    if args.report_only:
+        write_report(args.report_only)
+        say(args, (Path(args.report_only) / "benchmark.md").read_text())
+        return 0
     out = Path(args.out)
     command = "houseditto " + " ".join(shlex.quote(a) for a in args.argv)
+    cfg = apply(BenchmarkConfig(), args, ("precision_top_n",))
+    system = cfg.system
+    cfg = replace(cfg, system=replace(system, explore=apply(system.explore, args, ("max_hotspots_tried",))))
+    executor = replace(apply(ExecutorConfig(), args, ("ray_address", "ray_cpus", "ray_memory_gb")),
+                       name=args.executor, workers=args.workers)
     with tempfile.TemporaryDirectory(prefix="hd_eval_") as tmp:
         if args.scenes_dir:
             root = Path(args.scenes_dir)
@@ -227,6 +239,7 @@ def cmd_eval(args) -> int:
             if not paths:
                 raise InputFileError(root, "no scene.json in the folder or its subfolders")
             paths = [resolve_scene_path(p) for p in paths]
+            source = f"scenes-dir {root.name}"
         else:
             paths, parts, i = [], 0, 0
             while (args.scenes and len(paths) < args.scenes) or (not args.scenes and parts < args.min_parts):
@@ -234,7 +247,7 @@ def cmd_eval(args) -> int:
                 paths.append(write_apartment(seed, Path(tmp) / f"{args.split}_{i:03d}"))
                 parts += sum(len([j for j in p.model.joints if j.movable]) for p in generate_apartment(seed)[1])
                 i += 1
-        run_benchmark(paths, out, command=command, progress=not args.quiet, workers=args.workers)
-    if not args.quiet:
-        print((out / "benchmark.md").read_text())
+            source = f"split {args.split}, scenes 0-{len(paths) - 1}"
+        run_benchmark(paths, out, cfg, command=command, progress=not args.quiet, executor=executor, source=source)
+    say(args, (out / "benchmark.md").read_text())
     return 0

@@ -19,7 +19,12 @@ ARTICULATION_NET = ("houseditto.models.articulation", "ArticulationNetConfig")
 NMS = ("houseditto.pipeline.hotspots", "NMSConfig")
 SYSTEM = ("houseditto.pipeline.system", "SystemConfig")
 EXPLORE = ("houseditto.pipeline.loop.config", "ExploreConfig")
-SPLITS = ["train", "val", "test"]
+BENCHMARK = ("houseditto.eval.benchmark", "BenchmarkConfig")
+EXECUTOR = ("houseditto.eval.executors", "ExecutorConfig")
+SPLITS = ["train", "val", "dev-test"]
+"""Splits development verbs may generate (collection, scene): never the sealed test split
+(:mod:`houseditto.assets.splits`; ``houseditto eval --split test`` alone generates it)."""
+EVAL_SPLITS = ["val", "dev-test", "test"]
 
 
 def _categories() -> list[str]:
@@ -74,7 +79,7 @@ def _run(s, common) -> None:
     presets = preset_names("houseditto.pipeline.system", "PRESETS")
     s.add_argument("--preset", choices=presets, default="default",
                    help=f"named settings (houseditto.pipeline.system.PRESETS): {', '.join(presets)} (default: default)")
-    s.add_argument("--scene", default=None, help="scene.json (default: the built-in test apartment 0)")
+    s.add_argument("--scene", default=None, help="scene.json (default: the built-in demo apartment, in no split)")
     s.add_argument("--out", default="out", help="output folder (default out/)")
     s.add_argument("--scan", default=None, help="a real scan (.ply/.pcd/.npz, metres) instead of a simulated scene")
     s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
@@ -90,19 +95,33 @@ def _run(s, common) -> None:
 
 
 def _eval(s, common) -> None:
-    s.add_argument("--split", choices=["val", "test"], default="test", help="generated held-out scenes")
+    s.add_argument("--split", choices=EVAL_SPLITS, default="val",
+                   help="generated scenes: val (tuning; default), dev-test (debugging only, never reported as "
+                        "held-out) or test (sealed: once per release, "
+                        "`houseditto eval --split test --out results/test`)")
     s.add_argument("--scenes", type=int, default=0, help="number of scenes (default: enough for --min-parts)")
     s.add_argument("--min-parts", type=int, default=300, help="movable parts to cover (default 300)")
     s.add_argument("--scenes-dir", default=None, help="a folder of scene.json folders instead of --split")
-    s.add_argument("--workers", type=int, default=2, help="scenes evaluated at once, one process and one "
-                   "thread each (default 2)")
-    s.add_argument("--out", default="results", help="writes OUT/benchmark.md, OUT/benchmark.json and per-scene "
-                   "results in OUT/benchmark_scenes/ (rerun to resume)")
+    s.add_argument("--out", default="results/val", help="writes OUT/benchmark.md, OUT/benchmark.json and per-scene "
+                   "results in OUT/benchmark_scenes/ (rerun to resume; default results/val)")
+    s.add_argument("--report-only", default=None, metavar="OUT",
+                   help="evaluate nothing: rebuild OUT/benchmark.json and .md from OUT/benchmark_scenes/*.json")
+    add_flag(s, Flag(BENCHMARK, "precision_top_n", ("--top-n",)))
+    add_flag(s, Flag(EXPLORE, "max_hotspots_tried", ("--max-hotspots",),
+                     help="stop each loop after this many tried hotspots (0: no limit; a quick check, not a result)"))
+    s.add_argument("--executor", choices=["local", "ray"], default="local",
+                   help="where scenes run: local processes (default) or a Ray cluster (the 'ray' extra)")
+    s.add_argument("--workers", type=int, default=2, help="local: scenes evaluated at once, one process and one "
+                   "thread each (default 2); ray: most scenes in flight (0: no cap)")
+    add_flag(s, Flag(EXECUTOR, "ray_address"))
+    add_flag(s, Flag(EXECUTOR, "ray_cpus"))
+    add_flag(s, Flag(EXECUTOR, "ray_memory_gb", ("--ray-memory",)))
 
 
 def _scene(s, common) -> None:
     s.add_argument("--seed", type=int, default=0, help="scene index within the split (default 0)")
-    s.add_argument("--split", choices=SPLITS, default="test")
+    s.add_argument("--split", choices=SPLITS, default="dev-test",
+                   help="train, val or dev-test (default dev-test; the sealed test split is eval's alone)")
     s.add_argument("--rooms", type=int, default=None, choices=range(1, 7), metavar="{1..6}",
                    help="number of rooms (default: from the seed)")
     s.add_argument("--category", default=None, choices=_categories(), metavar="CATEGORY",
@@ -179,7 +198,7 @@ VERBS = {
     "train": ("train a network (CPU; rerun with the same --out to resume)", _train, None),
     "hotspots": ("affordance map + point NMS: where to poke a scan", _hotspots, c.cmd_hotspots),
     "run": ("scan, poke and model a scene: articulation.json, scene.urdf, viewer.html", _run, c.cmd_run),
-    "eval": ("benchmark: the paper's Tables I and II on held-out scenes (resumable)", _eval, c.cmd_eval),
+    "eval": ("benchmark: the paper's Tables I and II on a split's scenes (resumable)", _eval, c.cmd_eval),
     "data": ("dataset tools", _data, None),
     "view": ("write a self-contained HTML viewer of a cloud (.npz)", _view, c.cmd_view),
 }

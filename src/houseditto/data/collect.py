@@ -139,7 +139,11 @@ def run_scenes(job: Callable, root: Path, seeds: list[int], cfg, workers: int, d
 
 def collect(out: str | Path, split: str, seeds: list[int], cfg: CollectConfig | None = None,
             executor: str = "local", workers: int = 2, progress: bool = True) -> dict:
-    """Collect ``seeds`` (already split-offset scene seeds) into ``out``; returns the manifest."""
+    """Collect ``seeds`` (already split-offset scene seeds) into ``out``; returns the manifest. Seeds of
+    the sealed test split are refused (:func:`houseditto.assets.splits.check_not_sealed`)."""
+    from houseditto.assets.splits import check_not_sealed
+
+    check_not_sealed(seeds, f"collect {out}")
     cfg = CollectConfig() if cfg is None else cfg
     root = Path(out)
     ensure_config(root, {"split": split, "collect": cfg.to_dict()},

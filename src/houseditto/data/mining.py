@@ -144,7 +144,9 @@ def mine_one(root: str, seed: int, cfg: MineConfig) -> SceneOutcome:
 def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers: int = 2,
          progress: bool = True) -> dict:
     """Mine the dataset's scenes (``scenes``: positions in its shard list; default all) into ``out``,
-    resumably; returns the totals ``{"scenes", "hotspots", "positives", "failed"}``."""
+    resumably; returns the totals ``{"scenes", "hotspots", "positives", "failed"}``. Seeds of the sealed
+    test split are refused."""
+    from houseditto.assets.splits import check_not_sealed
     from houseditto.models.affordance import AffordanceNet
     from houseditto.weights import sha256_of
 
@@ -152,6 +154,7 @@ def mine(out: str | Path, cfg: MineConfig, scenes: range | None = None, workers:
     root = Path(out)
     seeds = dataset_seeds(cfg.data)
     seeds = seeds if scenes is None else seeds[scenes.start:scenes.stop]
+    check_not_sealed(seeds, f"mine {out}")
     config = {"data": str(Path(cfg.data).resolve()), "weights": Path(cfg.weights).name,
               "weights_sha256": sha256_of(cfg.weights), "nms": asdict(cfg.nms),
               "thresholds": read_manifest(cfg.data)["thresholds"]}

@@ -103,8 +103,12 @@ def _collect_one(root: str, seed: int, cfg: VerifierDataConfig) -> SceneOutcome:
 
 def collect_verifier_data(out: str | Path, split: str, seeds: list[int], cfg: VerifierDataConfig,
                           workers: int = 2, progress: bool = True) -> dict:
-    """Collect ``seeds`` into ``out``, resumably; returns ``{"scenes", "hotspots", "positives", "failed"}``."""
+    """Collect ``seeds`` into ``out``, resumably; returns ``{"scenes", "hotspots", "positives", "failed"}``.
+    Seeds of the sealed test split are refused."""
+    from houseditto.assets.splits import check_not_sealed
     from houseditto.models.affordance import AffordanceNet
+
+    check_not_sealed(seeds, f"collect-verifier {out}")
     from houseditto.weights import sha256_of
 
     AffordanceNet.from_checkpoint(cfg.weights)  # a missing, corrupt or mismatched file fails here, once

@@ -66,10 +66,12 @@ hotspots as they are); ``network-only`` (no geometric stage)."""
 
 
 def default_scene(out_dir: str | Path) -> Path:
-    """The built-in default scene: held-out test apartment 0 (never used in training)."""
-    from houseditto.assets.apartment import split_seed, write_apartment
+    """The built-in default scene: the demo apartment (:data:`~houseditto.assets.splits.DEMO_SEED`, one
+    kitchen, 16 movable parts), outside every split: never trained on, and never reported as held-out."""
+    from houseditto.assets.apartment import write_apartment
+    from houseditto.assets.splits import DEMO_SEED
 
-    return write_apartment(split_seed("test", 0), out_dir)
+    return write_apartment(DEMO_SEED, out_dir)
 
 
 def load_affordance(path: str | Path):
