@@ -26,10 +26,10 @@ from houseditto.sim.world import PyBulletWorld
 
 def three_room_seed() -> int:
     for i in range(1000):
-        seed = split_seed("test", i)
+        seed = split_seed("dev-test", i)
         if len(generate_apartment(seed)[0]) == 3:
             return seed
-    raise RuntimeError("no 3-room apartment in the first 1000 test seeds")
+    raise RuntimeError("no 3-room apartment in the first 1000 dev-test seeds")
 
 
 def main() -> None:
