@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 
-.PHONY: demo test install lint bench eval clean
+.PHONY: demo test install lint bench eval release-test clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,7 +28,10 @@ bench: install
 	$(PY) benchmarks/articulation_eval.py --out results/articulation_eval.json
 
 eval: install
-	$(VENV)/bin/houseditto eval --split test --out results
+	$(VENV)/bin/houseditto eval --split val --out results/val
+
+release-test: install  # the sealed test split: once per release, never while tuning (README "Evaluation protocol")
+	$(VENV)/bin/houseditto eval --split test --out results/test
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache
