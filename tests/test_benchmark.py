@@ -248,8 +248,9 @@ def _ray_or_reason() -> str:
 
 @pytest.fixture(scope="module")
 def tiny_runs(tmp_path_factory):
-    """One wall cabinet (two doors), loops of at most 4 hotspots, precision at N = 4: the local pool
-    (one worker process) and, at the same time, Ray (one task); returns the two output folders and tables."""
+    """One wall cabinet (two doors), loops of at most 4 hotspots and one refinement round, precision at
+    N = 4: the local pool (one worker process) and, at the same time, Ray (one task); returns the two
+    output folders and tables."""
     from houseditto.assets.apartment import write_object_scene
     from houseditto.eval.benchmark import BenchmarkConfig, run_benchmark
     from houseditto.eval.executors import ExecutorConfig
@@ -257,7 +258,7 @@ def tiny_runs(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("bench")
     scenes = [write_object_scene("wall_cabinet", 0, root / "scene")]
-    explore = replace(SystemConfig().explore, max_hotspots_tried=4, patience=8)
+    explore = replace(SystemConfig().explore, max_hotspots_tried=4, patience=8, refine_rounds=1)
     cfg = BenchmarkConfig(system=replace(SystemConfig(), explore=explore), precision_top_n=4)
     reason = _ray_or_reason()
     runs: dict = {"cfg": cfg, "scenes": scenes, "ray_skip": reason}
