@@ -248,6 +248,9 @@ def cmd_eval(args) -> int:
                 parts += sum(len([j for j in p.model.joints if j.movable]) for p in generate_apartment(seed)[1])
                 i += 1
             source = f"split {args.split}, scenes 0-{len(paths) - 1}"
+            if args.split == "test":
+                say(args, "the sealed test split: run once per release, with the committed code and weights "
+                          "(README, Evaluation protocol)")
         run_benchmark(paths, out, cfg, command=command, progress=not args.quiet, executor=executor, source=source)
     say(args, (out / "benchmark.md").read_text())
     return 0

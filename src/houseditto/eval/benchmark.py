@@ -52,7 +52,8 @@ class BenchmarkConfig:
     annotation_weights: str = packaged("affordance_annotation.pt")
     """Affordance weights trained on annotation labels (the 3D AffordanceNet-style baseline)."""
     baseline_verifier_weights: str = packaged("verifier.pt")
-    """The verifier of the baseline's verifier-on loop (the shipped one, whatever ``system`` uses)."""
+    """The verifier of the baseline's verifier-on loop (the shipped one, whatever ``system`` uses; '' for
+    none, which makes that loop the verifier-off one)."""
     screwnet_weights: str = packaged("articulation_screwnet.pt")
     """Articulation weights of the ScrewNet-style baseline."""
     no_heatmap_weights: str = packaged("articulation_no-heatmap.pt")
@@ -132,7 +133,8 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
         lists = _hotspots(scan, s.affordance_weights, cfg, {OURS: load_verifier(s)})
-        baseline_verifier = HotspotVerifier.from_checkpoint(cfg.baseline_verifier_weights)
+        baseline_verifier = (HotspotVerifier.from_checkpoint(cfg.baseline_verifier_weights)
+                             if cfg.baseline_verifier_weights else None)
         lists |= _hotspots(scan, cfg.annotation_weights, cfg,
                            {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
         loops = {}
