@@ -63,28 +63,32 @@ class BenchmarkConfig:
     top-N, the same for every method and independent of how far ours' loop went)."""
 
 
-def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> dict:
-    """An affordance model's hotspots on ``scan`` for each verifier in ``verifiers`` (name → model or None)."""
+def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> tuple[dict, list | None]:
+    """An affordance model's hotspots on ``scan`` for each verifier in ``verifiers`` (name → model or
+    None), and the coverage tiles its map ranks (None with the coverage phase off)."""
     from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.system import load_affordance, scene_hotspots
+    from houseditto.pipeline.system import load_affordance, scene_hotspots, scene_tiles
 
     scores = predict_affordance(load_affordance(weights), scan, cfg.system.block)
-    return {name: scene_hotspots(scan, scores, cfg.system, v) for name, v in verifiers.items()}
+    return {name: scene_hotspots(scan, scores, cfg.system, v) for name, v in verifiers.items()}, \
+        scene_tiles(scan, scores, cfg.system)
 
 
-def _run_loop(sim, hotspots, cfg: BenchmarkConfig, scan, q_scan) -> tuple[dict, list]:
-    """Ours' loop over ``hotspots`` with a fresh estimator: its counts, openings and part matches, and
-    the recorded episodes (tried hotspots that pulled)."""
+def _run_loop(sim, hotspots, tiles, cfg: BenchmarkConfig, scan, q_scan) -> tuple[dict, list]:
+    """Ours' loop over ``hotspots`` (then the coverage ``tiles``) with a fresh estimator: its counts,
+    openings and part matches, and the recorded episodes (tried hotspots that pulled)."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.system import load_estimator
 
     robot = RecordingRobot(sim)
-    parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)), cfg.system.explore)
+    parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)), cfg.system.explore,
+                                  tiles=tiles)
     sim.reset()
     episodes = [e for e in robot.episodes if e["pulls"]]
     match = match_scene(parts, scan.xyz, scan.truth)
     return {"tried": log.tried, "hotspots": len(hotspots), "stop_reason": str(log.stop_reason),
+            "coverage_tried": log.coverage_tried, "coverage_new_parts": log.coverage_parts,
             **loop_openings(episodes, sim.world.joints, q_scan),
             "match": {k: v for k, v in match.items() if k != "matches"}}, episodes
 
@@ -132,16 +136,17 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     with SimRobot(scene, s.scan, s.observe, seed=s.seed) as sim:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
-        lists = _hotspots(scan, s.affordance_weights, cfg, {OURS: load_verifier(s)})
+        lists, tiles = _hotspots(scan, s.affordance_weights, cfg, {OURS: load_verifier(s)})
         baseline_verifier = (HotspotVerifier.from_checkpoint(cfg.baseline_verifier_weights)
                              if cfg.baseline_verifier_weights else None)
-        lists |= _hotspots(scan, cfg.annotation_weights, cfg,
-                           {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
+        baseline, baseline_tiles = _hotspots(scan, cfg.annotation_weights, cfg,
+                                             {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
+        lists |= baseline
         loops = {}
-        loops[OURS], episodes = _run_loop(sim, lists[OURS], cfg, scan, q_scan)
+        loops[OURS], episodes = _run_loop(sim, lists[OURS], tiles, cfg, scan, q_scan)
         precision = {k: hotspot_pulls(sim, v, s.explore, cfg.precision_top_n) for k, v in lists.items()}
         for name in (ANNOTATION, ANNOTATION_VERIFIED):
-            loops[name], _ = _run_loop(sim, lists[name], cfg, scan, q_scan)
+            loops[name], _ = _run_loop(sim, lists[name], baseline_tiles, cfg, scan, q_scan)
         rows = _table2(episodes, joints, cfg)
     return {"format_version": RESULT_FORMAT, "scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],
