@@ -77,7 +77,7 @@ def test_a_map_that_scores_everything_low_still_finds_the_cabinets_parts(cabinet
     tiles = scene_tiles(scan, np.zeros(len(scan)), cfg)
     parts, log = explore_hotspots(robot, [], load_estimator(cfg), cfg.explore, tiles=tiles)
     ev = evaluate_scene(parts, scan.xyz, scan.truth)
-    assert ev["true_parts"] == 3 and len(ev["found"]) >= 2, (ev["found"], log.to_dict())
+    assert ev["true_parts"] == len(ev["found"]) == 3, (ev["found"], log.to_dict())
     assert all(r["axis_deg"] < 3.0 for r in ev["rows"])
     assert log.coverage_tried == log.tried and log.stop_reason == StopReason.COVERED
     assert log.coverage_tried <= cfg.explore.coverage.tries_per_tile * len(tiles)

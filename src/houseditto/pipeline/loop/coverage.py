@@ -6,11 +6,11 @@ the scan (thinned to ``voxel_m``) is cut into *planar regions* — neighbours wi
 normals agree within ``normal_deg`` and that lie within ``plane_m`` of each other's plane — and each
 region of a front's size (``min_area_m2`` to ``max_area_m2``; not at floor level) is cut into *tiles*
 of at most ``tile_m`` across (a row of coplanar doors is one region, a tile per door or so). Each tile
-offers a few grasps: its best-scored point, then points ``edge_inset_m`` inside its left, right and top
-edges at mid-height (handles sit near the edge opposite a hinge, and a drawer or lid is pulled by its
-top or front edge). Tiles are tried in passes, best map score first (fronts before upward-facing tops on
-a tie): each tile's best grasp, then every tile's next, up to ``tries_per_tile`` each and none once a
-found part covers the tile; a grasp close to a failed try facing its way is skipped.
+offers four grasps: its best-scored point, then points ``edge_inset_m`` inside its right, top and left
+edges (handles sit near the edge opposite a hinge, and a drawer or lid is pulled by its top or front
+edge; a tile may hold a door and the drawer above it). Tiles are tried in passes, best map score first
+(fronts before upward-facing tops on a tie): every tile's first grasp, then every tile's next, up to
+``tries_per_tile`` each; a grasp on a found part, or close to a failed try facing its way, is skipped.
 """
 
 from __future__ import annotations
@@ -53,8 +53,9 @@ class CoverageConfig:
     """Tiles with fewer points (at ``voxel_m``) are dropped."""
     edge_inset_m: float = 0.05
     """Edge grasps lie this far inside the tile's edge."""
-    tries_per_tile: int = 3
-    """At most this many tries per tile: in passes, every tile's best grasp first, then their second ..."""
+    tries_per_tile: int = 4
+    """At most this many tries per tile (it offers four grasps): in passes, every tile's first grasp,
+    then every tile's second, ..."""
     max_tries: int = 150
     """The coverage phase stops after this many tries in all (≈ 3 minutes of a 2-core machine)."""
     skip_failure_m: float = 0.08
@@ -132,7 +133,8 @@ def region_tiles(xyz: np.ndarray, normals: np.ndarray, scores: np.ndarray, cfg: 
 
 
 def _tile(xyz, normals, scores, idx, across, up, cfg: CoverageConfig) -> Tile:
-    """A tile's grasps: its best-scored point, then inside its right, left and top edges at mid-height,
+    """A tile's grasps: its best-scored point, then inside its right edge, its top edge and its left
+    edge (at mid-height or mid-width),
     all facing the tile's plane normal (a point near an edge has a normal fitted across the corner)."""
     pts = xyz[idx]
     centre = pts.mean(axis=0)
@@ -141,8 +143,8 @@ def _tile(xyz, normals, scores, idx, across, up, cfg: CoverageConfig) -> Tile:
     uv = np.stack([(pts - centre) @ across, (pts - centre) @ up], 1)
     lo, hi = uv.min(axis=0), uv.max(axis=0)
     mid = (lo + hi) / 2
-    targets = [(hi[0] - cfg.edge_inset_m, mid[1]), (lo[0] + cfg.edge_inset_m, mid[1]),
-               (mid[0], hi[1] - cfg.edge_inset_m)]
+    targets = [(hi[0] - cfg.edge_inset_m, mid[1]), (mid[0], hi[1] - cfg.edge_inset_m),
+               (lo[0] + cfg.edge_inset_m, mid[1])]
     picks = [int(np.argmax(scores[idx]))] + [int(np.argmin(np.linalg.norm(uv - t, axis=1))) for t in targets]
     picks = list(dict.fromkeys(picks))  # distinct, in order
     grasps = tuple(Hotspot(pts[k].astype(np.float64), plane.astype(np.float64), float(scores[idx[k]]), int(idx[k]))

@@ -142,15 +142,13 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
 
 def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreLog, cfg: ExploreConfig,
            attempt, progress: bool) -> StopReason:
-    """The coverage phase, in passes: every tile no found part covers gets its next grasp (its best
-    first), up to ``tries_per_tile`` grasps each."""
+    """The coverage phase, in passes: every tile gets its next grasp that no found part covers (its
+    best first), up to ``tries_per_tile`` grasps each."""
     from tqdm import tqdm
 
     given = np.zeros(len(tiles), int)
     for _ in tqdm(range(cfg.coverage.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
         for k, tile in enumerate(tiles):
-            if book.covers(tile.centre):
-                continue
             for g in tile.grasps[given[k]:]:
                 given[k] += 1
                 if book.covers(g.point) or queue.near_failure(g, cfg.coverage.skip_failure_m):
