@@ -111,10 +111,11 @@ class Kit:
             self.add_body(slab((x0 + t, y1 - t, z0 + t), (x1 - t, y1, z1 - t), b))
 
     def rows(self, x0: float, w: float, d: float, z0: float, h: float, rows: list[tuple],
-             yc: float = 0.0) -> list[Part]:
+             yc: float = 0.0, door_travel: float | None = None) -> list[Part]:
         """A carcass whose front is split bottom-up into ``rows`` of (kind, height fraction, n):
         kind drawer | door | flap_down | flap_up | open; ``n`` fronts side by side (vertical dividers
-        between drawers); the carcass front plane is y = ``yc``. Returns the movable parts."""
+        between drawers); the carcass front plane is y = ``yc``; ``door_travel`` (rad) overrides the
+        side-hinged doors' drawn opening. Returns the movable parts."""
         self.box_carcass(x0, w, d, z0, h, yc=yc)
         t = self.s.t
         fr = np.array([r[1] for r in rows], dtype=np.float64)
@@ -135,7 +136,7 @@ class Kit:
                     parts.append(self.drawer((xa, xb, za, zb), cav, d - t, yc=yc))
                 elif kind == "door":
                     hinge = ("left" if k == 0 else "right") if n == 2 else str(self.rng.choice(["left", "right"]))
-                    parts.append(self.door((xa, xb, za, zb), hinge, y0=yc - self.s.back_gap))
+                    parts.append(self.door((xa, xb, za, zb), hinge, door_travel, y0=yc - self.s.back_gap))
                 elif kind in ("flap_down", "flap_up"):
                     parts.append(self.door((xa, xb, za, zb), "bottom" if kind == "flap_down" else "top",
                                            y0=yc - self.s.back_gap))

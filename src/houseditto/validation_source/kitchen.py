@@ -59,7 +59,9 @@ def kitchen(rng: np.random.Generator, name: str, min_joints: int = 22) -> Object
     for i in range(n_wall):
         w = float(edges[i + 1] - edges[i]) - 0.002
         rows = [("flap_up", 1.0, 1)] if w < 0.7 and rng.random() < 0.3 else [("door", 1.0, 2 if w > 0.65 else 1)]
-        k.rows(float(edges[i]), w, wd, wz0, wz1 - wz0, rows, yc=d + 0.01 - wd)
+        # the tall column stands proud of the wall units: their doors stop short of 90° so none swings into it
+        k.rows(float(edges[i]), w, wd, wz0, wz1 - wz0, rows, yc=d + 0.01 - wd,
+               door_travel=_u(rng, np.deg2rad(75), np.deg2rad(88)))
     cx = 0.0 if col_first else run1 + 0.003
     if rng.random() < 0.5:
         col = [("drawer", 0.18, 1), ("door", 0.57, 1), ("door", 0.25, 1)]
