@@ -21,10 +21,11 @@ def grey(rng: np.random.Generator) -> tuple[float, float, float, float]:
     """A uniform grey (value 0.45–0.85) or one faintly tinted (channels within ±0.03)."""
     v = _u(rng, 0.45, 0.85)
     tint = rng.uniform(-0.03, 0.03, 3) if rng.random() < 0.5 else np.zeros(3)
-    return tuple(float(np.clip(v + t, 0.0, 1.0)) for t in tint) + (1.0,)
+    return (*(float(np.clip(v + t, 0.0, 1.0)) for t in tint), 1.0)
 
 
-def _start(name, category, rng, style: Style | None = None) -> tuple[ObjectModel, Kit]:
+def new_object(name, category, rng, style: Style | None = None) -> tuple[ObjectModel, Kit]:
+    """An empty model (root link ``body`` of 8–60 kg, one grey) and its :class:`Kit`."""
     model = ObjectModel(name, category, [Part("body", [], _u(rng, 8.0, 60.0))], grey(rng))
     return model, Kit(model, rng, style or Style.sample(rng))
 
@@ -45,7 +46,7 @@ def _top(k: Kit, w: float, d: float, z: float, rng, overhang: float | None = Non
 def cabinet(rng, name: str, size: str = "base") -> ObjectModel:
     """Free-standing door cabinet: small (0.3–0.5 m, one door), base (doors, drawer row), tall
     (1.2–1.8 m, doors over doors) or wardrobe (1.9–2.4 m, 2–3 doors, drawers below)."""
-    model, k = _start(name, "wardrobe" if size == "wardrobe" else "cabinet", rng)
+    model, k = new_object(name, "wardrobe" if size == "wardrobe" else "cabinet", rng)
     if size == "small":
         w, d, h, p = _u(rng, 0.3, 0.5), _u(rng, 0.28, 0.45), _u(rng, 0.3, 0.55), 0.0
         rows = [("door", 1.0, 1)]
@@ -56,7 +57,7 @@ def cabinet(rng, name: str, size: str = "base") -> ObjectModel:
         w, d, h, p = _u(rng, 0.9, 1.5), _u(rng, 0.52, 0.65), _u(rng, 1.9, 2.4), _u(rng, 0.05, 0.1)
         rows = [("door", 1.0, 3 if w > 1.25 else 2)]
         if rng.random() < 0.6:
-            rows = [("drawer", 0.12, 2), ("drawer", 0.12, 1)] + [("door", 0.76, rows[0][2])]
+            rows = [("drawer", 0.12, 2), ("drawer", 0.12, 1), ("door", 0.76, rows[0][2])]
     else:
         w, d, h, p = _u(rng, 0.55, 1.05), _u(rng, 0.4, 0.62), _u(rng, 0.6, 0.9), _u(rng, 0.0, 0.12)
         rows = [("door", 0.75, 2 if w > 0.75 else 1)]
@@ -71,7 +72,7 @@ def cabinet(rng, name: str, size: str = "base") -> ObjectModel:
 
 def drawer_unit(rng, name: str) -> ObjectModel:
     """3–6 drawers: a plain stack, or small drawers side by side over big ones."""
-    model, k = _start(name, "drawer_unit", rng)
+    model, k = new_object(name, "drawer_unit", rng)
     w, d, h, p = _u(rng, 0.4, 1.0), _u(rng, 0.35, 0.55), _u(rng, 0.5, 1.3), _u(rng, 0.0, 0.1)
     if rng.random() < 0.5:
         n = int(rng.integers(3, 7))
@@ -87,7 +88,7 @@ def drawer_unit(rng, name: str) -> ObjectModel:
 
 def microwave(rng, name: str) -> ObjectModel:
     """A rounded box with a side-hinged door over most of the front and a control strip."""
-    model, k = _start(name, "microwave", rng, Style.sample(rng, ("rounded",), ("bar", "grip", "none")))
+    model, k = new_object(name, "microwave", rng, Style.sample(rng, ("rounded",), ("bar", "grip", "none")))
     w, d, h = _u(rng, 0.45, 0.6), _u(rng, 0.32, 0.45), _u(rng, 0.26, 0.36)
     k.add_body(rounded((0.0, 0.0, 0.0), (w, d, h), 0.02, 1))
     split = w * _u(rng, 0.68, 0.78)
@@ -98,7 +99,7 @@ def microwave(rng, name: str) -> ObjectModel:
 
 def refrigerator(rng, name: str) -> ObjectModel:
     """Tall: a door over a freezer drawer, two doors side by side, or a freezer door over a door."""
-    model, k = _start(name, "refrigerator", rng, Style.sample(rng, ("rounded", "plain"), ("bar", "grip")))
+    model, k = new_object(name, "refrigerator", rng, Style.sample(rng, ("rounded", "plain"), ("bar", "grip")))
     w, d, h, p = _u(rng, 0.55, 0.9), _u(rng, 0.6, 0.72), _u(rng, 1.6, 2.0), _u(rng, 0.03, 0.08)
     v = int(rng.integers(3))
     rows = ([("drawer", 0.3, 1), ("door", 0.7, 1)] if v == 0 else
@@ -110,7 +111,7 @@ def refrigerator(rng, name: str) -> ObjectModel:
 
 def dishwasher(rng, name: str) -> ObjectModel:
     """A body with a bottom-hinged flap and a control strip along the top."""
-    model, k = _start(name, "dishwasher", rng, Style.sample(rng, ("plain", "rounded"), ("bar", "grip")))
+    model, k = new_object(name, "dishwasher", rng, Style.sample(rng, ("plain", "rounded"), ("bar", "grip")))
     w, d, h, p = _u(rng, 0.44, 0.6), _u(rng, 0.55, 0.62), _u(rng, 0.8, 0.87), _u(rng, 0.08, 0.12)
     strip = _u(rng, 0.06, 0.1)
     _plinth(k, w, d, p)
@@ -121,7 +122,7 @@ def dishwasher(rng, name: str) -> ObjectModel:
 
 def oven(rng, name: str) -> ObjectModel:
     """A range: bottom-hinged oven door over a storage drawer, controls on top."""
-    model, k = _start(name, "oven", rng, Style.sample(rng, ("plain", "rounded"), ("bar",)))
+    model, k = new_object(name, "oven", rng, Style.sample(rng, ("plain", "rounded"), ("bar",)))
     w, d, h, p = _u(rng, 0.5, 0.75), _u(rng, 0.55, 0.65), _u(rng, 0.85, 0.92), _u(rng, 0.04, 0.08)
     strip = _u(rng, 0.08, 0.12)
     _plinth(k, w, d, p)
@@ -132,7 +133,7 @@ def oven(rng, name: str) -> ObjectModel:
 
 def chest(rng, name: str, small: bool = False) -> ObjectModel:
     """An open-topped box (0.3 m boxes to 1.1 m chests) with a top-hinged lid."""
-    model, k = _start(name, "chest", rng)
+    model, k = new_object(name, "chest", rng)
     w = _u(rng, 0.28, 0.4) if small else _u(rng, 0.6, 1.1)
     d, h = w * _u(rng, 0.5, 0.8), w * _u(rng, 0.5, 0.75)
     t = k.s.t
@@ -145,7 +146,7 @@ def chest(rng, name: str, small: bool = False) -> ObjectModel:
 
 def desk(rng, name: str) -> ObjectModel:
     """A desk: a worktop on a side panel and a pedestal of 2–4 drawers, maybe a drawer under the top."""
-    model, k = _start(name, "desk", rng)
+    model, k = new_object(name, "desk", rng)
     w, d, h = _u(rng, 1.0, 1.6), _u(rng, 0.55, 0.75), _u(rng, 0.72, 0.78)
     ped = _u(rng, 0.38, 0.48)
     t = k.s.t
@@ -163,7 +164,7 @@ def desk(rng, name: str) -> ObjectModel:
 
 def sliding_cabinet(rng, name: str) -> ObjectModel:
     """A sideboard with two sliding doors on front and back tracks, each opening half the width."""
-    model, k = _start(name, "sliding_cabinet", rng, Style.sample(rng, ("plain",), ("none", "grip")))
+    model, k = new_object(name, "sliding_cabinet", rng, Style.sample(rng, ("plain",), ("none", "grip")))
     w, d, h, p = _u(rng, 0.9, 1.8), _u(rng, 0.35, 0.5), _u(rng, 0.55, 1.1), _u(rng, 0.03, 0.1)
     _plinth(k, w, d, p)
     k.box_carcass(0.0, w, d, p, h - p)
@@ -179,7 +180,7 @@ def sliding_cabinet(rng, name: str) -> ObjectModel:
 
 def clutter_box(rng, name: str) -> ObjectModel:
     """A static box (a crate, a bin) with no moving part."""
-    model, k = _start(name, "clutter", rng)
+    model, k = new_object(name, "clutter", rng)
     s = rng.uniform(0.15, 0.5, 3)
     k.add_body(slab((0, 0, 0), tuple(s), _u(rng, 0.003, 0.02)))
     return model
@@ -187,7 +188,7 @@ def clutter_box(rng, name: str) -> ObjectModel:
 
 def table(rng, name: str) -> ObjectModel:
     """A static table: a rounded top on four legs."""
-    model, k = _start(name, "table", rng)
+    model, k = new_object(name, "table", rng)
     w, d, h, leg = _u(rng, 0.7, 1.4), _u(rng, 0.6, 0.9), _u(rng, 0.7, 0.76), _u(rng, 0.04, 0.06)
     k.add_body(rounded((0, 0, h - 0.03), (w, d, h), 0.012, 0))
     for x in (0.04, w - 0.04 - leg):

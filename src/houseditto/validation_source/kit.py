@@ -206,7 +206,8 @@ class Kit:
                    slab((bx0, y0, bz0 + wall), (bx0 + wall, bd, bz1), 0.001),
                    slab((bx1 - wall, y0, bz0 + wall), (bx1, bd, bz1), 0.001),
                    slab((bx0 + wall, bd - wall, bz0 + wall), (bx1 - wall, bd, bz1), 0.001)]
-        travel = travel or float(min(0.85 * (bd - yc), max(MIN_PRISMATIC_M + 0.01, self.rng.uniform(0.6, 0.8) * (bd - yc))))
+        inner = bd - yc
+        travel = travel or float(min(0.85 * inner, max(MIN_PRISMATIC_M + 0.01, self.rng.uniform(0.6, 0.8) * inner)))
         part = self.model.add(Part(self._name("drawer"), pieces, self._mass(x0, x1, z0, z1) * 2.5,
                                    self.body.name, PRISMATIC, (0.0, -1.0, 0.0), (0.0, 0.0, 0.0), travel))
         self.handle(part, (x0, x1, z0, z1), y0 - s.tf, "drawer")

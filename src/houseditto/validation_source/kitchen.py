@@ -6,9 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from houseditto.validation_source.categories import _start, _u
+from houseditto.validation_source.categories import new_object
 from houseditto.validation_source.kit import rounded, slab
 from houseditto.validation_source.model import ObjectModel
+
+
+def _u(rng, lo, hi) -> float:
+    return float(rng.uniform(lo, hi))
+
 
 BASE_UNITS = ("drawers", "doors", "door", "dishwasher", "oven", "mixed")
 
@@ -31,7 +36,7 @@ def _base_rows(kind: str, rng) -> tuple[float, list[tuple]]:
 def kitchen(rng: np.random.Generator, name: str, min_joints: int = 22) -> ObjectModel:
     """Base units (drawers, doors, dishwasher, oven) are added until the kitchen has at least
     ``min_joints`` movable joints counting the wall units (one per ~0.6 m of run) and the column."""
-    model, k = _start(name, "kitchen", rng)
+    model, k = new_object(name, "kitchen", rng)
     p, base_h, d = _u(rng, 0.08, 0.12), _u(rng, 0.78, 0.84), _u(rng, 0.56, 0.62)
     col_w, col_h = _u(rng, 0.6, 0.7), _u(rng, 2.0, 2.2)
     col_first = bool(rng.random() < 0.5)
@@ -54,7 +59,7 @@ def kitchen(rng: np.random.Generator, name: str, min_joints: int = 22) -> Object
     wz1 = min(col_h, wz0 + _u(rng, 0.55, 0.75))
     k.add_body(slab((run0, d + 0.01, base_h + th), (run1, d + 0.03, wz1), 0.003))  # the back panel
     wd = _u(rng, 0.3, 0.36)
-    n_wall = max(2, int(round((run1 - run0) / 0.75)))
+    n_wall = max(2, round((run1 - run0) / 0.75))
     edges = np.linspace(run0, run1, n_wall + 1)
     for i in range(n_wall):
         w = float(edges[i + 1] - edges[i]) - 0.002
@@ -67,7 +72,6 @@ def kitchen(rng: np.random.Generator, name: str, min_joints: int = 22) -> Object
         col = [("drawer", 0.18, 1), ("door", 0.57, 1), ("door", 0.25, 1)]
     else:
         col = [("drawer", 0.15, 1), ("flap_down", 0.3, 1), ("door", 0.55, 1)]
-    _plinth_col = slab((cx + 0.02, 0.06, 0.0), (cx + col_w - 0.02, d - 0.02, p), 0.002)
-    k.add_body(_plinth_col)
+    k.add_body(slab((cx + 0.02, 0.06, 0.0), (cx + col_w - 0.02, d - 0.02, p), 0.002))  # the column's plinth
     k.rows(cx, col_w, d + 0.03, p, col_h - p, col)
     return model

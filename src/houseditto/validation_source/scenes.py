@@ -87,7 +87,7 @@ def _footprint(members) -> tuple[np.ndarray, np.ndarray]:
 def _widest_front(members) -> float:
     """The largest extent (m) of any hinged part of the group: how far a door may swing out."""
     sizes = [float(max(p.bounds()[1] - p.bounds()[0])) for m, _ in members for p in m.movable if p.kind == REVOLUTE]
-    return max([0.0] + sizes)
+    return max([0.0, *sizes])
 
 
 def layout(recipe: list, rng: np.random.Generator) -> list[Placed]:
