@@ -28,6 +28,10 @@ class JointHandle:
 
     body: int
     joint: int
+    scale: float = 1.0
+    """Metres (or radians) per unit of PyBullet's joint value: a prismatic joint moves its child by
+    the value times the length of the URDF axis (``0 0 2`` moves it 2 m per unit), a revolute one turns it
+    by the value itself."""
 
 
 class PyBulletWorld:
@@ -76,8 +80,9 @@ class PyBulletWorld:
             pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, targetVelocity=0.0, force=JOINT_FRICTION,
                                      physicsClientId=cid)
             part_of_link[j] = len(self.joints)
-            self.handles.append(JointHandle(body, j))
-            self.joints.append(self._joint_spec(object_index, obj, body, j, info))
+            scale = float(np.linalg.norm(info[13])) if jtype == pb.JOINT_PRISMATIC else 1.0
+            self.handles.append(JointHandle(body, j, scale))
+            self.joints.append(self._joint_spec(object_index, obj, body, j, info, scale))
         # every link belongs to its nearest movable ancestor (a handle on a fixed joint, say)
         for j in range(n):
             k = j
@@ -85,7 +90,7 @@ class PyBulletWorld:
                 k = infos[k][16]
             self._link_part[(body, j)] = part_of_link.get(k, -1) if k >= 0 else -1
 
-    def _joint_spec(self, object_index, obj, body, j, info) -> JointSpec:
+    def _joint_spec(self, object_index, obj, body, j, info, scale: float) -> JointSpec:
         pb, cid = self.pb, self.cid
         ls = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
         # PyBullet gives the joint axis in the child's inertial (centre-of-mass) frame, ls[1]; the joint
@@ -102,7 +107,8 @@ class PyBulletWorld:
         lower, upper = float(info[8]), float(info[9])
         if lower > upper:  # continuous joint or no limit given: unbounded revolute
             lower, upper = -np.inf, np.inf
-        state = pb.getJointState(body, j, physicsClientId=cid)[0]
+        lower, upper = lower * scale, upper * scale
+        state = pb.getJointState(body, j, physicsClientId=cid)[0] * scale
         return JointSpec(
             name=f"{obj.name}/{info[1].decode()}", object_index=object_index, object_name=obj.name,
             category=obj.category, joint_type=jtype, axis=axis, pivot=pivot, lower=lower - state,
@@ -118,12 +124,12 @@ class PyBulletWorld:
     def joint_positions(self) -> np.ndarray:
         """(J,) current joint values (rad or m), in :attr:`joints` order."""
         pb, cid = self.pb, self.cid
-        return np.array([pb.getJointState(h.body, h.joint, physicsClientId=cid)[0] for h in self.handles])
+        return np.array([pb.getJointState(h.body, h.joint, physicsClientId=cid)[0] * h.scale for h in self.handles])
 
     def set_joint_positions(self, values) -> None:
         """Teleport every movable joint to ``values`` (J,) with zero velocity."""
         for h, v in zip(self.handles, values, strict=True):
-            self.pb.resetJointState(h.body, h.joint, float(v), 0.0, physicsClientId=self.cid)
+            self.pb.resetJointState(h.body, h.joint, float(v) / h.scale, 0.0, physicsClientId=self.cid)
 
     def hold_still(self) -> None:
         """Zero every joint velocity (used after a pull, so the world is at rest when observed)."""
