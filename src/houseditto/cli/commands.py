@@ -51,6 +51,18 @@ def cmd_scene(args) -> int:
     return 0
 
 
+def cmd_validation_set(args) -> int:
+    from houseditto.errors import InputFileError
+    from houseditto.validation_source import build_validation_set
+    from houseditto.validation_source.__main__ import format_table
+
+    if args.scenes < 1:
+        raise InputFileError(args.out, f"--scenes must be at least 1, got {args.scenes}")
+    manifest = build_validation_set(args.out, scenes=args.scenes, seed=args.seed)
+    say(args, format_table(manifest))
+    return 0
+
+
 def cmd_scan(args) -> int:
     from houseditto.assets.scene_spec import load_scene
     from houseditto.sim.camera import SensorNoise

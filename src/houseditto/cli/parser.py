@@ -129,6 +129,12 @@ def _scene(s, common) -> None:
     s.add_argument("--out", required=True, help="output folder")
 
 
+def _validation_set(s, common) -> None:
+    s.add_argument("--out", required=True, help="output folder: DIR/scene_NN/scene.json (+ meshes), manifest.json")
+    s.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10: 94 movable joints)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the whole set (default 0)")
+
+
 def _scan(s, common) -> None:
     s.add_argument("scene", help="scene.json or a folder holding one")
     s.add_argument("--out", required=True, help="output .npz")
@@ -190,6 +196,9 @@ def _view(s, common) -> None:
 
 VERBS = {
     "scene": ("generate an apartment (or one object) as DIR/scene.json + URDFs", _scene, c.cmd_scene),
+    "validation-set": ("write the independent validation source: free-standing, untextured, mesh-built scenes "
+                       "never trained on (eval --scenes-dir DIR measures generalisation)", _validation_set,
+                       c.cmd_validation_set),
     "scan": ("scan a scene into a fused point cloud (.npz)", _scan, c.cmd_scan),
     "collect": ("exploration-driven data collection (resumable)", _collect, c.cmd_collect),
     "mine": ("hard examples: pull a model's own hotspots on training scans (resumable)", _mine, c.cmd_mine),
