@@ -225,7 +225,7 @@ def cmd_eval(args) -> int:
     from dataclasses import replace
 
     from houseditto.assets.apartment import generate_apartment, split_seed, write_apartment
-    from houseditto.assets.scene_spec import resolve_scene_path
+    from houseditto.assets.scene_spec import load_scene, resolve_scene_path
     from houseditto.errors import InputFileError
     from houseditto.eval.benchmark import BenchmarkConfig, run_benchmark
     from houseditto.eval.executors import ExecutorConfig
@@ -251,6 +251,8 @@ def cmd_eval(args) -> int:
             if not paths:
                 raise InputFileError(root, "no scene.json in the folder or its subfolders")
             paths = [resolve_scene_path(p) for p in paths]
+            for p in paths:  # someone else's scenes: every URDF and mesh must lie inside its scene folder
+                load_scene(p, confine=True)
             source = f"scenes-dir {root.name}"
         else:
             paths, parts, i = [], 0, 0

@@ -7,7 +7,6 @@ towards the cameras that saw it) and give the pull directions.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -85,8 +84,3 @@ def save_hotspots(path: str | Path, hotspots: list[Hotspot], source: str, cfg: N
         "hotspots": [{"point": [round(float(v), JSON_DIGITS) for v in h.point],
                       "normal": [round(float(v), JSON_DIGITS) for v in h.normal],
                       "score": round(h.score, JSON_DIGITS), "index": h.index} for h in hotspots]})
-
-
-def load_hotspots(path: str | Path) -> list[Hotspot]:
-    doc = json.loads(Path(path).read_text())
-    return [Hotspot(np.asarray(h["point"]), np.asarray(h["normal"]), h["score"], h["index"]) for h in doc["hotspots"]]
