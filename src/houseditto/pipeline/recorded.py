@@ -17,6 +17,7 @@ interactions of the same part merge.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from houseditto.pipeline.scene_model import DiscoveredPart
 from houseditto.robot import Interaction, Observation
 
 RECORDED_FORMAT_VERSION = 1
+log = logging.getLogger("houseditto")
 
 
 def _point(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray:
@@ -92,8 +94,12 @@ def estimate_recorded(interactions: list[Interaction], estimator, cfg: ExploreCo
     from houseditto.pipeline.loop import consolidate, estimate_round, part_from_rounds
 
     parts = []
-    for rec in interactions:
+    for i, rec in enumerate(interactions):
         direction = unit(rec.contact_after - rec.contact_before + 1e-12)
         first = estimate_round(estimator, rec, rec.contact_before, np.zeros(3), direction)
-        parts.append(part_from_rounds([first], len(parts), cfg))
+        part = part_from_rounds([first], len(parts), cfg)
+        if part is None:
+            log.warning("recorded interaction %d: nothing seen moved near its contact; no part", i)
+            continue
+        parts.append(part)
     return consolidate(parts, cfg)[0]

@@ -80,13 +80,17 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig) 
     return replace(best, axis=unit(w @ axes), pivot=(w @ pivots) / w.sum())
 
 
-def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig, at_limit: bool = False) -> DiscoveredPart:
+def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
+                     at_limit: bool = False) -> DiscoveredPart | None:
     """The part the ``rounds`` (first one first) moved: its segment is what the first estimate calls
     mobile in the first before cloud, its joint the consensus of the accepted fits (module
     docstring), its range every round's motion expressed along the final axis, and its opened points
-    what the last estimate calls mobile in the last after cloud."""
+    what the last estimate calls mobile in the last after cloud. None when the segment has fewer than
+    ``min_mobile_points`` points (nothing seen moved where the contact was: no part to report)."""
     first = rounds[0]
     segment = mobile_segment(first.estimate, first.interaction.before.cloud.xyz, first.interaction.contact_before, cfg)
+    if len(segment) < cfg.min_mobile_points:
+        return None
     centre = segment.mean(axis=0).astype(np.float64)
     fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY]
     final = consensus_round(fitted, centre, cfg) if fitted else rounds[-1].estimate
