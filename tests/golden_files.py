@@ -49,6 +49,8 @@ def rounded_outputs(out: Path) -> dict[str, str]:
 
 
 def _round(token: str) -> str:
+    if token.lstrip("-").isdigit():  # integers (counts, ids, versions) as they are
+        return token
     value = round(float(token), DECIMALS)
     return "0" if value == 0 else repr(value)
 
