@@ -99,7 +99,8 @@ def test_a_broken_scene_is_logged_and_skipped(dataset, tmp_path, monkeypatch):
     monkeypatch.setattr(apartment, "write_apartment", broken)
     m = collect(tmp_path, "train", seeds, TINY, workers=1, progress=False)
     assert m["scene_seeds"]["failed"] == [seeds[0]] and m["counts"]["scenes"] == 1
-    assert "could not load URDF" in (tmp_path / "failures" / f"scene_{seeds[0]:07d}.json").read_text()
+    failure = json.loads((tmp_path / "failures" / f"scene_{seeds[0]:07d}.json").read_text())
+    assert failure["seed"] == seeds[0] and ".urdf: not valid XML" in failure["error"]
 
 
 @pytest.mark.slow

@@ -58,7 +58,7 @@ def test_mining_resumes_and_refuses_another_config(mined):
     with pytest.raises(HousedittoError, match="another dataset, model or NMS"):
         mine(out, MineConfig(str(root), WEIGHTS, NMSConfig(max_hotspots=5)), workers=1, progress=False)
     assert json.loads((out / "config.json").read_text())["nms"]["max_hotspots"] == 12
-    with pytest.raises(InputFileError, match="no such checkpoint"):
+    with pytest.raises(InputFileError, match="weights file not found"):
         mine(out.parent / "other", MineConfig(str(root), str(out / "missing.pt")), workers=1, progress=False)
 
 

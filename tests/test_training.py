@@ -20,21 +20,20 @@ TINY_ART = ArticulationNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (
 
 def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
     root, _, _ = dataset
-    cfg = AffordanceTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "run"), epochs=1,
+    cfg = AffordanceTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "run"), epochs=2,
                                 batch_size=4, n_points=256, blocks_per_scene=4, val_blocks_per_scene=2,
                                 val_scenes_for_hotspots=1, net=TINY_AFF)
-    first = train_affordance(cfg, progress=False)
+    # stopped after its first epoch (as a killed run is), then rerun with the same command
+    first = train_affordance(replace(cfg, max_minutes=1e-9), progress=False)
     assert [h["epoch"] for h in first] == [1]
-    resumed = train_affordance(replace(cfg, epochs=2), progress=False)
+    resumed = train_affordance(cfg, progress=False)
     assert [h["epoch"] for h in resumed] == [1, 2]
     assert json.loads((tmp_path / "run" / "history.json").read_text())[-1]["epoch"] == 2
-    # resuming is training on: two epochs in one go give the same second epoch and the same weights
-    straight = train_affordance(replace(cfg, epochs=2, out=str(tmp_path / "straight")), progress=False)
+    # resuming is training on: the same second epoch and the same weights as two epochs in one go
+    straight = train_affordance(replace(cfg, out=str(tmp_path / "straight")), progress=False)
     assert straight[1]["train_loss"] == resumed[1]["train_loss"]
     a, b = (AffordanceNet.from_checkpoint(tmp_path / d / "last.pt") for d in ("run", "straight"))
     assert all(np.array_equal(x.detach().numpy(), y.detach().numpy()) for x, y in zip(a.parameters(), b.parameters()))
-    model = AffordanceNet.from_checkpoint(tmp_path / "run" / "best.pt")
-    assert sum(p.numel() for p in model.parameters()) > 0
     assert 0.0 <= resumed[-1]["val_ap"] <= 1.0 and np.isfinite(resumed[-1]["train_loss"])
 
 

@@ -41,6 +41,10 @@ class RunConfig:
     """Stop after the epoch that passes this wall-clock time (min; 0: no limit)."""
 
 
+EPOCHS_PER_SEED = 1000
+"""Epoch seeds of different run seeds never meet within this many epochs."""
+
+
 def set_seed(seed: int) -> None:
     """Seed Python's and torch's generators (numpy randomness is drawn from explicit Generators)."""
     import random
@@ -49,6 +53,12 @@ def set_seed(seed: int) -> None:
 
     random.seed(seed)
     torch.manual_seed(seed)
+
+
+def epoch_seed(seed: int, epoch: int) -> int:
+    """The seed of one epoch's randomness (shuffling, dropout): a function of the run's seed and the
+    epoch alone, so that resuming after epoch k trains epoch k + 1 exactly as a straight run does."""
+    return seed * EPOCHS_PER_SEED + epoch
 
 
 def train_epoch(model, opt, loader, loss_fn, desc: str, progress: bool) -> float:
@@ -106,8 +116,9 @@ def fit(cfg: RunConfig, out: Path, model, opt, sched, train_ds, loss_fn, validat
         on_fresh_start()
     t0 = time.time()
     for epoch in range(start, cfg.epochs):
+        set_seed(epoch_seed(cfg.seed, epoch))  # dropout and the like: a resumed run draws what a straight one does
         train_ds.set_epoch(epoch)
-        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
+        gen = torch.Generator().manual_seed(epoch_seed(cfg.seed, epoch))
         loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, generator=gen, drop_last=True,
                             collate_fn=collate_fn)
         train_loss = train_epoch(model, opt, loader, loss_fn, f"epoch {epoch + 1}/{cfg.epochs}", progress)
