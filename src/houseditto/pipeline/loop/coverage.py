@@ -133,9 +133,9 @@ def region_tiles(xyz: np.ndarray, normals: np.ndarray, scores: np.ndarray, cfg: 
 
 
 def _tile(xyz, normals, scores, idx, across, up, cfg: CoverageConfig) -> Tile:
-    """A tile's grasps: its best-scored point, then inside its right edge, its top edge and its left
-    edge (at mid-height or mid-width),
-    all facing the tile's plane normal (a point near an edge has a normal fitted across the corner)."""
+    """A tile's grasps: its best-scored point, then inside its right, top and left edges (at mid-height or
+    mid-width), all facing the tile's plane normal (a point near an edge has a normal fitted across the
+    corner)."""
     pts = xyz[idx]
     centre = pts.mean(axis=0)
     plane = np.linalg.svd(pts - centre, full_matrices=False)[2][-1]
