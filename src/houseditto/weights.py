@@ -151,6 +151,16 @@ def load_model(path: str | Path, kind: str) -> LoadedModel:
     return LoadedModel(ck["model"], config, found or kind, str(path))
 
 
+def build_model(path: str | Path, kind: str, net_cls, net_config_cls, inputs_cls):
+    """A network in eval mode from a ``kind`` checkpoint (:func:`load_model`): ``net_cls(net config,
+    inputs)`` with the architecture (``net_config_cls``) and the inputs it was trained on
+    (``inputs_cls.from_config``) read from the stored config, then its weights."""
+    ck = load_model(path, kind)
+    model = net_cls(config_from_dict(net_config_cls, ck.config.get("net", {})), inputs_cls.from_config(ck.config))
+    model.load_state_dict(ck.state)
+    return model.eval()
+
+
 def config_from_dict(cls, d: dict):
     """A frozen config dataclass from its saved JSON dict (lists back to tuples, unknown keys dropped)."""
     from dataclasses import fields

@@ -86,13 +86,9 @@ class AffordanceNet(nn.Module):
     def from_checkpoint(cls, path) -> AffordanceNet:
         """The net in eval mode from an ``"affordance"`` checkpoint (checksummed when a
         ``SHA256SUMS`` sits beside it), architecture and inputs from its stored config."""
-        from houseditto.weights import config_from_dict, load_model
+        from houseditto.weights import build_model
 
-        ck = load_model(path, "affordance")
-        model = cls(config_from_dict(AffordanceNetConfig, ck.config.get("net", {})),
-                    AffordanceInputs.from_config(ck.config))
-        model.load_state_dict(ck.state)
-        return model.eval()
+        return build_model(path, "affordance", cls, AffordanceNetConfig, AffordanceInputs)
 
 
 INFERRED_NEGATIVE = 2

@@ -151,13 +151,9 @@ class ArticulationNet(nn.Module):
     def from_checkpoint(cls, path) -> ArticulationNet:
         """The net in eval mode from an ``"articulation"`` checkpoint (checksummed when a
         ``SHA256SUMS`` sits beside it), architecture and inputs from its stored config."""
-        from houseditto.weights import config_from_dict, load_model
+        from houseditto.weights import build_model
 
-        ck = load_model(path, "articulation")
-        model = cls(config_from_dict(ArticulationNetConfig, ck.config.get("net", {})),
-                    ArticulationInputs.from_config(ck.config))
-        model.load_state_dict(ck.state)
-        return model.eval()
+        return build_model(path, "articulation", cls, ArticulationNetConfig, ArticulationInputs)
 
 
 def canonical_labels(batch: dict) -> dict:

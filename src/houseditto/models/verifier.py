@@ -100,10 +100,6 @@ class HotspotVerifier(nn.Module):
     def from_checkpoint(cls, path) -> HotspotVerifier:
         """The verifier in eval mode from a ``"verifier"`` checkpoint (checksummed when a
         ``SHA256SUMS`` sits beside it), architecture and inputs from its stored config."""
-        from houseditto.weights import config_from_dict, load_model
+        from houseditto.weights import build_model
 
-        ck = load_model(path, "verifier")
-        model = cls(config_from_dict(VerifierNetConfig, ck.config.get("net", {})),
-                    VerifierInputs.from_config(ck.config))
-        model.load_state_dict(ck.state)
-        return model.eval()
+        return build_model(path, "verifier", cls, VerifierNetConfig, VerifierInputs)
