@@ -26,6 +26,7 @@ from houseditto.pipeline.system import (
     load_estimator,
     load_verifier,
     scene_hotspots,
+    scene_ranker,
     scene_tiles,
     static_points,
 )
@@ -71,7 +72,8 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         _stage(progress, f"{len(hotspots)} hotspots; interacting")
         t = time.perf_counter()
         tiles = scene_tiles(scan, scores, cfg)
-        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles)
+        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles,
+                                      scene_ranker(scan, cfg, verifier))
         timings["interaction_s"] = time.perf_counter() - t
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)

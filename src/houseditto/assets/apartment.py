@@ -248,9 +248,23 @@ def _merge_lines(lines: set[tuple]) -> list[tuple]:
     return out
 
 
-def generate_apartment(seed: int, n_rooms: int | None = None) -> tuple[list[Room], list[Placed], ArticulatedModel]:
-    """Rooms, placed objects and the static structure of apartment ``seed`` (deterministic)."""
+def generate_apartment(seed: int, n_rooms: int | None = None, randomisation=None
+                       ) -> tuple[list[Room], list[Placed], ArticulatedModel]:
+    """Rooms, placed objects and the static structure of apartment ``seed`` (deterministic).
+    ``randomisation`` (a :class:`~houseditto.assets.randomise.Randomisation`): every object's build
+    style, proportions in plan, physics and looks drawn from a second generator of the same seed."""
+    from houseditto.assets.randomise import draw_style, randomise, stretch
+
     rng = np.random.default_rng(seed)
+    dr_rng = np.random.default_rng([seed, 0xD0]) if randomisation is not None else None
+
+    def make(category: str, name: str):
+        if dr_rng is None:
+            return build(category, int(rng.integers(2**31)), name)
+        model = build(category, int(rng.integers(2**31)), name, draw_style(dr_rng, randomisation))
+        if category != "room_door":
+            stretch(model, (*dr_rng.uniform(*randomisation.stretch, 2), 1.0))
+        return randomise(model, dr_rng, randomisation, stretch_model=False)
     n_rooms = int(rng.integers(1, 7)) if n_rooms is None else n_rooms
     if not 1 <= n_rooms <= 6:
         raise ValueError(f"n_rooms must be in 1..6, got {n_rooms}")
@@ -262,7 +276,7 @@ def generate_apartment(seed: int, n_rooms: int | None = None) -> tuple[list[Room
 
     def add(category: str, room: Room) -> None:
         nonlocal n_movable
-        model = build(category, int(rng.integers(2**31)), f"{category}_{len(placed)}")
+        model = make(category, f"{category}_{len(placed)}")
         if n_movable + len(model.joints) > MAX_MOVABLE:
             return
         placement = CATEGORIES[category].placement
@@ -289,7 +303,7 @@ def generate_apartment(seed: int, n_rooms: int | None = None) -> tuple[list[Room
         layout.zones.append((np.array([*(centre - ext), 0.0]), np.array([*(centre + ext), WALL_H_M])))
     for centre, yaw in doorways:
         if rng.random() < 0.6:
-            model = build("room_door", int(rng.integers(2**31)), f"room_door_{len(placed)}")
+            model = make("room_door", f"room_door_{len(placed)}")
             yaw = yaw + (np.pi if rng.random() < 0.5 else 0.0)
             pos = np.array([centre[0], centre[1], 0.0])
             lo, hi = _aabb(model, pos, yaw)

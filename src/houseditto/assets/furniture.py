@@ -13,11 +13,12 @@ import numpy as np
 
 from houseditto.assets.parts import (
     APPLIANCE,
+    DEFAULT_STYLE,
     FRONT_M,
-    HANDLE_STYLES,
     METALS,
     PAINTS,
     WOODS,
+    BuildStyle,
     Front,
     ModelBuilder,
     pick_colour,
@@ -27,10 +28,6 @@ from houseditto.assets.urdf_model import ArticulatedModel
 
 def _u(rng, lo, hi) -> float:
     return float(rng.uniform(lo, hi))
-
-
-def _handle(rng) -> str:
-    return str(HANDLE_STYLES[rng.choice(3, p=[0.55, 0.25, 0.20])])
 
 
 def _colours(rng, body=WOODS, front=None):
@@ -43,16 +40,16 @@ def _door_row(b: ModelBuilder, f: Front, x_front, front_c, metal, n_doors: int) 
     """One or two side-hinged doors across ``f`` (two doors hinge on the outer sides)."""
     rng = b.rng
     if n_doors == 1:
-        b.door(f, x_front, str(rng.choice(["left", "right"])), front_c, _handle(rng), metal)
+        b.door(f, x_front, str(rng.choice(["left", "right"])), front_c, b.pick_handle(), metal)
     else:
         left, right = f.columns(2)
-        style = _handle(rng)
-        b.door(left, x_front, "left", front_c, style, metal)
-        b.door(right, x_front, "right", front_c, style, metal)
+        handle = b.pick_handle()
+        b.door(left, x_front, "left", front_c, handle, metal)
+        b.door(right, x_front, "right", front_c, handle, metal)
 
 
-def base_cabinet(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "base_cabinet", rng)
+def base_cabinet(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "base_cabinet", rng, style)
     w, d, h, plinth = _u(rng, 0.4, 1.0), _u(rng, 0.5, 0.6), _u(rng, 0.8, 0.9), 0.1
     body, front_c, metal = _colours(rng, WOODS, PAINTS)
     b.box((d - 0.06, w - 0.04, plinth), (-0.03, 0.0, plinth / 2), (0.1, 0.1, 0.1, 1.0))
@@ -61,41 +58,41 @@ def base_cabinet(rng, name) -> ArticulatedModel:
     x_front = d / 2
     if rng.random() < 0.4:
         doors, top = opening.rows([0.78, 0.22])
-        b.drawer(top, x_front, d * 0.85, front_c, body, _handle(rng), metal)
+        b.drawer(top, x_front, d * 0.85, front_c, body, b.pick_handle(), metal)
     else:
         doors = opening
     _door_row(b, doors, x_front, front_c, metal, 1 if w < 0.6 or rng.random() < 0.3 else 2)
     return b.model
 
 
-def drawer_chest(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "drawer_chest", rng)
+def drawer_chest(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "drawer_chest", rng, style)
     w, d, h = _u(rng, 0.5, 1.2), _u(rng, 0.4, 0.55), _u(rng, 0.6, 1.3)
     body, front_c, metal = _colours(rng, WOODS, PAINTS)
     leg = _u(rng, 0.03, 0.12)
     b.box((d - 0.04, w - 0.04, leg), (0.0, 0.0, leg / 2), body)
     opening = b.carcass(w, d, leg, h, body)
     n = int(rng.integers(1, 6))
-    style = _handle(rng)
+    handle = b.pick_handle()
     for row in opening.rows(rng.uniform(0.8, 1.2, n)):
-        b.drawer(row, d / 2, d * 0.85, front_c, body, style, metal)
+        b.drawer(row, d / 2, d * 0.85, front_c, body, handle, metal)
     return b.model
 
 
-def wall_cabinet(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "wall_cabinet", rng)
+def wall_cabinet(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "wall_cabinet", rng, style)
     w, d, h, z0 = _u(rng, 0.4, 0.9), _u(rng, 0.3, 0.38), _u(rng, 0.5, 0.8), _u(rng, 1.4, 1.5)
     body, front_c, metal = _colours(rng, WOODS, PAINTS)
     opening = b.carcass(w, d, z0, z0 + h, body, shelves=1)
     if rng.random() < 0.25:
-        b.door(opening, d / 2, "top", front_c, _handle(rng), metal)
+        b.door(opening, d / 2, "top", front_c, b.pick_handle(), metal)
     else:
         _door_row(b, opening, d / 2, front_c, metal, 1 if w < 0.6 else 2)
     return b.model
 
 
-def pantry(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "pantry", rng)
+def pantry(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "pantry", rng, style)
     w, d, h = _u(rng, 0.8, 1.2), _u(rng, 0.55, 0.65), _u(rng, 1.8, 2.2)
     body, front_c, metal = _colours(rng, WOODS, PAINTS)
     opening = b.carcass(w, d, 0.0, h, body, shelves=3)
@@ -103,8 +100,8 @@ def pantry(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def refrigerator(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "refrigerator", rng)
+def refrigerator(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "refrigerator", rng, style)
     w, d, h = _u(rng, 0.6, 0.9), _u(rng, 0.65, 0.75), _u(rng, 1.6, 1.9)
     body = pick_colour(rng, APPLIANCE)
     metal = pick_colour(rng, METALS)
@@ -125,8 +122,8 @@ def refrigerator(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def dishwasher(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "dishwasher", rng)
+def dishwasher(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "dishwasher", rng, style)
     w, d, h = _u(rng, 0.45, 0.6), _u(rng, 0.55, 0.6), _u(rng, 0.82, 0.88)
     body = pick_colour(rng, APPLIANCE)
     opening = b.carcass(w, d, 0.0, h, body, shelves=1)
@@ -136,8 +133,8 @@ def dishwasher(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def oven(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "oven", rng)
+def oven(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "oven", rng, style)
     w, d, h = _u(rng, 0.55, 0.75), _u(rng, 0.55, 0.62), _u(rng, 0.85, 0.92)
     body = pick_colour(rng, APPLIANCE)
     metal = pick_colour(rng, METALS)
@@ -154,8 +151,8 @@ def oven(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def microwave(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "microwave", rng)
+def microwave(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "microwave", rng, style)
     w, d, h = _u(rng, 0.45, 0.6), _u(rng, 0.35, 0.45), _u(rng, 0.27, 0.35)
     body = pick_colour(rng, APPLIANCE)
     opening = b.carcass(w, d, 0.0, h, body)
@@ -168,31 +165,31 @@ def microwave(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def nightstand(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "nightstand", rng)
+def nightstand(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "nightstand", rng, style)
     w, d, h = _u(rng, 0.4, 0.55), _u(rng, 0.35, 0.45), _u(rng, 0.5, 0.65)
     body, front_c, metal = _colours(rng, WOODS, PAINTS)
     leg = 0.05
     b.box((d - 0.04, w - 0.04, leg), (0.0, 0.0, leg / 2), body)
     opening = b.carcass(w, d, leg, h, body)
     low, top = opening.rows([0.68, 0.32])
-    b.drawer(top, d / 2, d * 0.85, front_c, body, _handle(rng), metal)
-    b.door(low, d / 2, str(rng.choice(["left", "right"])), front_c, _handle(rng), metal)
+    b.drawer(top, d / 2, d * 0.85, front_c, body, b.pick_handle(), metal)
+    b.door(low, d / 2, str(rng.choice(["left", "right"])), front_c, b.pick_handle(), metal)
     return b.model
 
 
-def storage_chest(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "storage_chest", rng)
+def storage_chest(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "storage_chest", rng, style)
     w, d, h = _u(rng, 0.7, 1.1), _u(rng, 0.4, 0.55), _u(rng, 0.4, 0.55)
     body = pick_colour(rng, WOODS)
     b.carcass(w, d, 0.0, h, body, top=False)
     b.box((FRONT_M, w - 0.036, h - 0.018), (d / 2 - FRONT_M / 2, 0.0, h / 2 + 0.009), body)
-    b.lid(w, d, h, body, _handle(rng), pick_colour(rng, METALS))
+    b.lid(w, d, h, body, b.pick_handle(), pick_colour(rng, METALS))
     return b.model
 
 
-def toilet(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "toilet", rng)
+def toilet(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "toilet", rng, style)
     white = pick_colour(rng, [(0.96, 0.96, 0.96)])
     bowl_w, bowl_d, seat_h = _u(rng, 0.36, 0.42), _u(rng, 0.5, 0.6), _u(rng, 0.4, 0.45)
     tank_d = 0.18
@@ -206,9 +203,9 @@ def toilet(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def room_door(rng, name) -> ArticulatedModel:
+def room_door(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
     """A hinged door in a doorway; object frame at the doorway's floor centre, opening towards +x."""
-    b = ModelBuilder(name, "room_door", rng)
+    b = ModelBuilder(name, "room_door", rng, style)
     w, h, t = _u(rng, 0.78, 0.9), _u(rng, 2.0, 2.1), 0.04
     frame_c = pick_colour(rng, [(0.95, 0.95, 0.95), *WOODS])
     door_c = pick_colour(rng, [*PAINTS, *WOODS])
@@ -223,8 +220,8 @@ def room_door(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def sliding_wardrobe(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "sliding_wardrobe", rng)
+def sliding_wardrobe(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "sliding_wardrobe", rng, style)
     w, d, h = _u(rng, 1.2, 2.0), _u(rng, 0.58, 0.65), _u(rng, 2.0, 2.2)
     body, front_c, metal = _colours(rng, WOODS, PAINTS)
     opening = b.carcass(w, d, 0.0, h, body, shelves=1)
@@ -240,8 +237,8 @@ def sliding_wardrobe(rng, name) -> ArticulatedModel:
 
 # --- static distractors -----------------------------------------------------------------------
 
-def table(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "table", rng)
+def table(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "table", rng, style)
     w, d, h = _u(rng, 0.8, 1.6), _u(rng, 0.6, 1.0), _u(rng, 0.7, 0.78)
     c = pick_colour(rng, WOODS)
     b.box((d, w, 0.04), (0.0, 0.0, h - 0.02), c)
@@ -251,23 +248,23 @@ def table(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def shelf(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "shelf", rng)
+def shelf(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "shelf", rng, style)
     w, d, h = _u(rng, 0.6, 1.2), _u(rng, 0.3, 0.4), _u(rng, 1.0, 2.0)
     b.carcass(w, d, 0.0, h, pick_colour(rng, WOODS), shelves=int(rng.integers(2, 5)))
     return b.model
 
 
-def counter(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "counter", rng)
+def counter(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "counter", rng, style)
     w, d, h = _u(rng, 0.6, 1.2), _u(rng, 0.55, 0.62), _u(rng, 0.85, 0.92)
     b.box((d - 0.02, w, h - 0.03), (-0.01, 0.0, (h - 0.03) / 2), pick_colour(rng, PAINTS))
     b.box((d, w, 0.03), (0.0, 0.0, h - 0.015), pick_colour(rng, PAINTS))
     return b.model
 
 
-def sofa(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "sofa", rng)
+def sofa(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "sofa", rng, style)
     w, d = _u(rng, 1.5, 2.2), _u(rng, 0.8, 0.95)
     c = pick_colour(rng, PAINTS)
     b.box((d, w, 0.42), (0.0, 0.0, 0.21), c)
@@ -277,8 +274,8 @@ def sofa(rng, name) -> ArticulatedModel:
     return b.model
 
 
-def bed(rng, name) -> ArticulatedModel:
-    b = ModelBuilder(name, "bed", rng)
+def bed(rng, name, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    b = ModelBuilder(name, "bed", rng, style)
     w, length = _u(rng, 0.9, 1.8), _u(rng, 1.95, 2.1)
     frame = pick_colour(rng, WOODS)
     b.box((length, w, 0.3), (0.0, 0.0, 0.15), frame)
@@ -292,7 +289,7 @@ class Category:
     """A furniture category: ``placement`` is 'floor' (against a wall), 'wall' (hung above base
     units), 'counter' (stands on a counter-height unit), 'free' (anywhere on the floor) or 'doorway'."""
 
-    build: Callable[[np.random.Generator, str], ArticulatedModel]
+    build: Callable[[np.random.Generator, str, BuildStyle], ArticulatedModel]
     placement: str
     articulated: bool = True
 
@@ -320,9 +317,9 @@ CATEGORIES: dict[str, Category] = {
 ARTICULATED = tuple(k for k, c in CATEGORIES.items() if c.articulated)
 
 
-def build(category: str, seed: int, name: str | None = None) -> ArticulatedModel:
-    """Build one object of ``category`` deterministically from ``seed``."""
+def build(category: str, seed: int, name: str | None = None, style: BuildStyle = DEFAULT_STYLE) -> ArticulatedModel:
+    """Build one object of ``category`` deterministically from ``seed`` (and ``style``)."""
     if category not in CATEGORIES:
         raise ValueError(f"unknown category {category!r}; choose from {', '.join(CATEGORIES)}")
     rng = np.random.default_rng(seed)
-    return CATEGORIES[category].build(rng, name or f"{category}_{seed}")
+    return CATEGORIES[category].build(rng, name or f"{category}_{seed}", style)

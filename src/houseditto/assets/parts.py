@@ -21,7 +21,9 @@ FRONT_M = 0.02
 """Door / drawer-front thickness (m)."""
 GAP_M = 0.004
 """Gap between neighbouring fronts (m)."""
-HANDLE_STYLES = ("bar", "knob", "none")
+HANDLE_STYLES = ("bar", "knob", "none", "edge", "recessed")
+"""Handle shapes: a bar, a knob, none, an edge pull (a lip along the front's edge) and a recessed grip
+(a nearly flush dark strip)."""
 
 WOODS = [(0.76, 0.60, 0.42), (0.55, 0.38, 0.24), (0.90, 0.85, 0.76), (0.35, 0.25, 0.18)]
 PAINTS = [(0.95, 0.95, 0.93), (0.30, 0.35, 0.40), (0.55, 0.65, 0.60), (0.80, 0.70, 0.55),
@@ -38,13 +40,31 @@ def pick_colour(rng: np.random.Generator, palette) -> tuple[float, float, float,
 
 
 @dataclass(frozen=True)
+class BuildStyle:
+    """What a builder may vary beyond its category's own draws: the gap between neighbouring fronts
+    and the handle shapes with their probabilities (:data:`DEFAULT_STYLE` is the apartments' look)."""
+
+    gap_m: float = GAP_M
+    """Gap between neighbouring fronts (m)."""
+    handle_styles: tuple[str, ...] = HANDLE_STYLES[:3]
+    """Handle shapes drawn from (names of :data:`HANDLE_STYLES`)."""
+    handle_p: tuple[float, ...] = (0.55, 0.25, 0.20)
+    """Their probabilities."""
+
+
+DEFAULT_STYLE = BuildStyle()
+
+
+@dataclass(frozen=True)
 class Front:
-    """A rectangle of the front plane ``x = x_front``: ``y0 < y1``, ``z0 < z1`` (metres)."""
+    """A rectangle of the front plane ``x = x_front``: ``y0 < y1``, ``z0 < z1`` (metres); ``gap`` is
+    left between the fronts it is split into."""
 
     y0: float
     y1: float
     z0: float
     z1: float
+    gap: float = GAP_M
 
     @property
     def width(self) -> float:
@@ -58,19 +78,21 @@ class Front:
         """Split bottom-to-top into rows with the given height fractions, leaving fronts gaps."""
         f = np.asarray(fractions, dtype=float) / np.sum(fractions)
         edges = self.z0 + np.concatenate([[0.0], np.cumsum(f)]) * self.height
-        return [Front(self.y0, self.y1, a + GAP_M / 2, b - GAP_M / 2) for a, b in pairwise(edges)]
+        g = self.gap / 2
+        return [Front(self.y0, self.y1, a + g, b - g, self.gap) for a, b in pairwise(edges)]
 
     def columns(self, n: int) -> list[Front]:
         """Split left (−y) to right (+y) into ``n`` equal columns."""
         edges = np.linspace(self.y0, self.y1, n + 1)
-        return [Front(a + GAP_M / 2, b - GAP_M / 2, self.z0, self.z1) for a, b in pairwise(edges)]
+        g = self.gap / 2
+        return [Front(a + g, b - g, self.z0, self.z1, self.gap) for a, b in pairwise(edges)]
 
 
 class ModelBuilder:
     """Accumulates links and joints of one object; the base link is created first."""
 
-    def __init__(self, name: str, category: str, rng: np.random.Generator):
-        self.rng = rng
+    def __init__(self, name: str, category: str, rng: np.random.Generator, style: BuildStyle = DEFAULT_STYLE):
+        self.rng, self.style = rng, style
         self.base = Link("base", [], mass_kg=20.0)
         self.model = ArticulatedModel(name=name, category=category, links=[self.base])
 
@@ -93,7 +115,12 @@ class ModelBuilder:
         for k in range(shelves):
             z = z0 + h * (k + 1) / (shelves + 1)
             self.box((depth - 2 * t, width - 2 * t, t), (t / 2, 0.0, z), rgba)
-        return Front(-width / 2, width / 2, z0, z1)
+        return Front(-width / 2, width / 2, z0, z1, self.style.gap_m)
+
+    def pick_handle(self) -> str:
+        """A handle shape drawn by the style's probabilities."""
+        s = self.style
+        return str(s.handle_styles[self.rng.choice(len(s.handle_styles), p=s.handle_p)])
 
     def _link(self, name: str, boxes: list[Box], mass: float) -> str:
         link_name = f"{name}_{len(self.model.links)}"
@@ -108,6 +135,12 @@ class ModelBuilder:
         if style == "knob":
             return [Box((0.03, 0.025, 0.025), (thickness / 2 + 0.015, at_y, at_z), rgba)]
         length = float(self.rng.uniform(0.10, 0.22))
+        if style == "recessed":  # a dark strip 2 mm proud of the face
+            size = (0.002, 0.03, length) if vertical else (0.002, length, 0.03)
+            return [Box(size, (thickness / 2 + 0.001, at_y, at_z), (0.08, 0.08, 0.08, 1.0))]
+        if style == "edge":  # a thin lip standing 1 cm proud, longer than a bar
+            size = (0.012, 0.012, 1.8 * length) if vertical else (0.012, 1.8 * length, 0.012)
+            return [Box(size, (thickness / 2 + 0.006, at_y, at_z), rgba)]
         size = (0.025, 0.018, length) if vertical else (0.025, length, 0.018)
         return [Box(size, (thickness / 2 + 0.0125, at_y, at_z), rgba)]
 

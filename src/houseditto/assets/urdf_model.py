@@ -58,6 +58,8 @@ class Joint:
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     lower: float = 0.0
     upper: float = 0.0
+    damping: float = 0.5
+    """Viscous joint damping written to ``<dynamics>`` (N·s/m or N·m·s/rad)."""
 
     @property
     def movable(self) -> bool:
@@ -140,7 +142,7 @@ def _joint_xml(j: Joint) -> str:
     if j.movable:
         s += (f'<axis xyz="{format_floats(j.axis)}"/>'
               f'<limit lower="{j.lower:.6g}" upper="{j.upper:.6g}" effort="100" velocity="3"/>'
-              '<dynamics damping="0.5" friction="0.0"/>')
+              f'<dynamics damping="{j.damping:.6g}" friction="0.0"/>')
     return s + "</joint>"
 
 

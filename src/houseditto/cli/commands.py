@@ -13,9 +13,10 @@ from pathlib import Path
 from houseditto.cli.config_fields import apply
 
 SCAN_FLAGS = ("stride_m", "width", "height", "voxel_m")
-COLLECT_FLAGS = ("tries", "max_parts", "movable_fraction", "structure_fraction", "revolute_deg", "prismatic_m")
+COLLECT_FLAGS = ("world", "tries", "max_parts", "movable_fraction", "structure_fraction", "revolute_deg", "prismatic_m")
 RUN_FLAGS = ("data", "val", "out", "epochs", "batch_size", "lr", "n_points", "seed", "threads", "max_minutes")
-AFFORDANCE_FLAGS = (*RUN_FLAGS, "label", "mined", "init", "blocks_per_scene")
+AFFORDANCE_FLAGS = (*RUN_FLAGS, "label", "mined", "init", "blocks_per_scene", "colour_free_p")
+VERIFIER_FLAGS = (*RUN_FLAGS, "init", "colour_free_p")
 SYSTEM_FLAGS = ("noise", "seed", "geometry", "affordance_weights", "articulation_weights", "verifier_weights")
 
 
@@ -117,7 +118,7 @@ def cmd_collect_verifier(args) -> int:
     from houseditto.data.verifier_data import VerifierDataConfig, collect_verifier_data
 
     seeds = [split_seed(args.split, i) for i in args.scenes]
-    cfg = apply(VerifierDataConfig(), args, ("weights", "candidates"))
+    cfg = apply(VerifierDataConfig(), args, ("world", "weights", "candidates", "random_candidates"))
     t = collect_verifier_data(args.out, args.split, seeds, cfg, args.workers, progress=not args.quiet)
     say(args, f"{args.out}: {t['scenes']} scenes, {t['hotspots']} hotspots tried ({t['positives']} moved a part), "
               f"{t['failed']} failed")
@@ -160,7 +161,7 @@ def cmd_train_articulation(args) -> int:
 def cmd_train_verifier(args) -> int:
     from houseditto.train.verifier import VerifierTrainConfig, train_verifier
 
-    cfg = apply(VerifierTrainConfig(), args, RUN_FLAGS)
+    cfg = apply(VerifierTrainConfig(), args, VERIFIER_FLAGS)
     history = train_verifier(cfg, progress=not args.quiet)
     if history:
         last = history[-1]

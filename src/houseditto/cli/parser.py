@@ -61,6 +61,7 @@ def _train(s, common) -> None:
     add_flag(t, Flag(TRAIN_AFFORDANCE, "mined"))
     add_flag(t, Flag(TRAIN_AFFORDANCE, "init", extra="fine-tuning"))
     add_flag(t, Flag(TRAIN_AFFORDANCE, "blocks_per_scene"))
+    add_flag(t, Flag(TRAIN_AFFORDANCE, "colour_free_p"))
     t.set_defaults(func=c.cmd_train_affordance)
 
     t = train_sub.add_parser("articulation", parents=[common],
@@ -72,6 +73,8 @@ def _train(s, common) -> None:
 
     t = train_sub.add_parser("verifier", parents=[common], help="the hotspot verifier (a second look at each hotspot)")
     _training_flags(t, TRAIN_VERIFIER)
+    add_flag(t, Flag(TRAIN_VERIFIER, "init", extra="fine-tuning"))
+    add_flag(t, Flag(TRAIN_VERIFIER, "colour_free_p"))
     t.set_defaults(func=c.cmd_train_verifier)
 
 
@@ -167,8 +170,10 @@ def _mine(s, common) -> None:
 
 def _collect_verifier(s, common) -> None:
     _scenes_and_workers(s, "verifier data")
+    add_flag(s, Flag(VERIFIER_DATA, "world"))
     add_flag(s, Flag(VERIFIER_DATA, "weights"))
     add_flag(s, Flag(VERIFIER_DATA, "candidates"))
+    add_flag(s, Flag(VERIFIER_DATA, "random_candidates"))
 
 
 def _hotspots(s, common) -> None:

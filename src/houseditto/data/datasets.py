@@ -1,8 +1,10 @@
 """Torch datasets over collected shards, with augmentations that respect physics.
 
 Augmentations: a random rotation about the world z axis (gravity stays down; axes, pivots and contact
-points rotate with the points), small Gaussian jitter of the coordinates (clipped), and point dropout
-(then resampling to the fixed count). Item ``i`` of epoch ``e`` is a deterministic function of
+points rotate with the points), small Gaussian jitter of the coordinates (clipped), point dropout
+(then resampling to the fixed count) and, for the hotspot networks, colour removal (a sample's colours
+replaced by their brightness at a random gain: what is left is shading, i.e. geometry). Item ``i``
+of epoch ``e`` is a deterministic function of
 ``(seed, e, i)``; call :meth:`set_epoch` to change epochs.
 """
 
@@ -28,9 +30,22 @@ class Augment:
     """σ of the per-point position noise (m, clipped at 3σ)."""
     dropout: float = 0.2
     """Up to this fraction of points is dropped before resampling."""
+    colour_free_p: float = 0.0
+    """Probability that a sample's colours are removed (:func:`colour_free`)."""
 
 
 NO_AUGMENT = Augment(rotate_z=False, jitter_m=0.0, dropout=0.0)
+
+GREY_GAIN = (0.6, 1.4)
+"""Range of the random gain :func:`colour_free` applies to the brightness."""
+
+
+def colour_free(rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``rgb`` (n, 3) in [0, 1] → its brightness (Rec. 601 luma) × a random gain, repeated in all three
+    channels: the look of an untextured grey scene with the same shading."""
+    luma = rgb @ np.array([0.299, 0.587, 0.114], dtype=rgb.dtype)
+    grey = np.clip(luma * rng.uniform(*GREY_GAIN), 0.0, 1.0)
+    return np.repeat(grey[:, None], 3, axis=1).astype(rgb.dtype)
 
 
 def _rot_z(yaw: float) -> np.ndarray:
@@ -111,7 +126,10 @@ class AffordanceBlocks:
                                 must=np.searchsorted(inside, tried_inside))]
         xyz = sc["xyz"][pick] - np.array([centre[0], centre[1], 0.0], np.float32)
         xyz = self._augment_xyz(xyz, rng)
-        points = np.concatenate([xyz, sc["rgb"][pick]], axis=1).astype(np.float32)
+        rgb = sc["rgb"][pick].astype(np.float32)
+        if self.augment.colour_free_p > 0 and rng.random() < self.augment.colour_free_p:
+            rgb = colour_free(rgb, rng)
+        points = np.concatenate([xyz, rgb], axis=1).astype(np.float32)
         return {"points": torch.from_numpy(points), "labels": torch.from_numpy(labels_all[pick].astype(np.int64))}
 
     def _labels(self, sc) -> np.ndarray:

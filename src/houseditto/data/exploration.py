@@ -35,6 +35,9 @@ class CollectConfig:
     ``refine_m`` and close the part with probability ``close_prob``.
     """
 
+    world: str = "apartment"
+    """Scene generator (:data:`houseditto.assets.showroom.WORLDS`): ``apartment`` (the plain
+    generator) or ``broad`` (showrooms and domain-randomised apartments)."""
     tries: int = 250
     """Interaction points tried per scene."""
     movable_fraction: float = 0.5
@@ -72,14 +75,14 @@ def scene_seed_rng(seed: int) -> np.random.Generator:
 
 def explore_scene(seed: int, cfg: CollectConfig) -> dict:
     """Collect one scene; returns ``{"affordance": {...arrays}, "articulation": [sample dicts], "info": {...}}``."""
-    from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
+    from houseditto.assets.showroom import write_world_scene
     from houseditto.geometry import estimate_normals
     from houseditto.sim.world import PyBulletWorld
 
     rng = scene_seed_rng(seed)
     with tempfile.TemporaryDirectory(prefix=f"hd_scene_{seed}_") as tmp:
-        world = PyBulletWorld(load_scene(write_apartment(seed, tmp)))
+        world = PyBulletWorld(load_scene(write_world_scene(cfg.world, seed, tmp)))
         try:
             scan = scan_scene(world, cfg.scan, seed=seed)
             eyes = np.asarray(scan.meta["viewpoints"])

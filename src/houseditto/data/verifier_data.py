@@ -37,10 +37,16 @@ from houseditto.weights import packaged
 class VerifierDataConfig:
     """What the verifier's data is made of (saved in the folder's ``config.json``)."""
 
+    world: str = "apartment"
+    """Scene generator (:data:`houseditto.assets.showroom.WORLDS`)."""
     weights: str = packaged("affordance.pt")
     """The affordance weights whose hotspots are tried."""
     candidates: int = 300
     """Best point-NMS hotspots pulled per scene."""
+    random_candidates: int = 0
+    """Further hotspots per scene at random scan points off the walls and floor, half of them on
+    movable parts (simulator truth picks the mix, never the label): the verifier then also learns
+    from points the map would not have proposed (e.g. fronts of a look it has not seen)."""
     store_points: int = 2048
     """Each window is thinned to at most this many points for storage."""
     nms: NMSConfig = field(default_factory=NMSConfig)
@@ -60,8 +66,8 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
 
     import torch
 
-    from houseditto.assets.apartment import write_apartment
     from houseditto.assets.scene_spec import load_scene
+    from houseditto.assets.showroom import write_world_scene
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.pipeline.verifier import hotspot_windows
@@ -73,12 +79,13 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
         torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng([seed, 0x5EC0])
     with tempfile.TemporaryDirectory(prefix=f"hd_verify_{seed}_") as tmp:
-        world = PyBulletWorld(load_scene(write_apartment(seed, tmp)))
+        world = PyBulletWorld(load_scene(write_world_scene(cfg.world, seed, tmp)))
         try:
             scan = scan_scene(world, cfg.scan, seed=seed)
             eyes = np.asarray(scan.meta["viewpoints"])
             scores = predict_affordance(cached_affordance_model(cfg.weights), scan)
             hotspots = find_hotspots(scan.xyz, scores, eyes, replace(cfg.nms, max_hotspots=cfg.candidates))
+            hotspots += random_hotspots(world, scan, eyes, cfg.random_candidates, rng)
             outcomes = judge_hotspots(world, hotspots)
             categories = [o.category for o in world.scene.objects]
         finally:
@@ -95,6 +102,24 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
             "normal_z": np.array([h.normal[2] for h in hotspots], np.float32),
             "point": np.array([h.point for h in hotspots], np.float32).reshape(-1, 3),
             "category": np.array([categories[scan.truth.object_index[h.index]] for h in hotspots], dtype=str)}
+
+
+def random_hotspots(world, scan, eyes: np.ndarray, n: int, rng: np.random.Generator) -> list:
+    """``n`` hotspots (score 0) at random scan points of the scene's furniture, half on movable parts."""
+    from houseditto.geometry import estimate_normals
+    from houseditto.pipeline.hotspots import Hotspot
+
+    if n <= 0:
+        return []
+    structure = [i for i, o in enumerate(world.scene.objects) if o.category == "structure"]
+    furniture = ~np.isin(scan.truth.object_index, structure)
+    movable = scan.truth.part_index >= 0
+    picked = []
+    for pool, k in ((np.flatnonzero(movable), n // 2), (np.flatnonzero(furniture & ~movable), n - n // 2)):
+        picked.append(rng.choice(pool, min(k, len(pool)), replace=False) if len(pool) else pool)
+    idx = np.concatenate(picked).astype(np.int64)
+    normals = estimate_normals(scan.xyz, eyes, at=idx)
+    return [Hotspot(scan.xyz[i].astype(np.float64), nrm, 0.0, int(i)) for i, nrm in zip(idx, normals)]
 
 
 def _collect_one(root: str, seed: int, cfg: VerifierDataConfig) -> SceneOutcome:
@@ -147,13 +172,16 @@ class VerifierCrops:
 
     ``augment``: a mirror image across the hotspot's vertical plane (doors hinge on either side), a
     yaw of up to ±``yaw_rad`` (the normal's error), jitter of σ 3 mm and up to 20 % dropout before
-    drawing ``n_points`` of the stored points. Item ``i`` of epoch ``e`` is a function of
+    drawing ``n_points`` of the stored points, and with probability ``colour_free_p`` the colours
+    removed (:func:`houseditto.data.datasets.colour_free`). Item ``i`` of epoch ``e`` is a function of
     ``(seed, e, i)``.
     """
 
-    def __init__(self, roots, n_points: int = 1024, augment: bool = True, seed: int = 0, yaw_rad: float = 0.15):
+    def __init__(self, roots, n_points: int = 1024, augment: bool = True, seed: int = 0, yaw_rad: float = 0.15,
+                 colour_free_p: float = 0.0):
         self.data = load_verifier_data(roots)
         self.n_points, self.augment, self.seed, self.yaw_rad, self.epoch = n_points, augment, seed, yaw_rad, 0
+        self.colour_free_p = colour_free_p
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
@@ -164,6 +192,7 @@ class VerifierCrops:
     def __getitem__(self, i: int) -> dict:
         import torch
 
+        from houseditto.data.datasets import colour_free
         from houseditto.pipeline.verifier import sample_crop
 
         rng = np.random.default_rng([self.seed, self.epoch, i])
@@ -176,6 +205,8 @@ class VerifierCrops:
             x, y = crop[:, 0].copy(), crop[:, 1] * (-1.0 if rng.random() < 0.5 else 1.0)
             crop[:, 0], crop[:, 1] = c * x - s * y, s * x + c * y
             crop[:, :3] += np.clip(rng.normal(0, 0.003, (len(crop), 3)), -0.009, 0.009)
+            if rng.random() < self.colour_free_p:
+                crop[:, 3:6] = colour_free(crop[:, 3:6], rng)
         else:
             crop = sample_crop(crop, self.n_points, rng)
         return {"crop": torch.from_numpy(crop.astype(np.float32)),

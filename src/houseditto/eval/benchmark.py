@@ -74,16 +74,17 @@ def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> tupl
         scene_tiles(scan, scores, cfg.system)
 
 
-def _run_loop(sim, hotspots, tiles, cfg: BenchmarkConfig, scan, q_scan) -> tuple[dict, list]:
-    """Ours' loop over ``hotspots`` (then the coverage ``tiles``) with a fresh estimator: its counts,
-    openings and part matches, and the recorded episodes (tried hotspots that pulled)."""
+def _run_loop(sim, hotspots, tiles, cfg: BenchmarkConfig, scan, q_scan, verifier) -> tuple[dict, list]:
+    """Ours' loop over ``hotspots`` (then the coverage ``tiles``) with a fresh estimator and the
+    test-time re-ranking by ``verifier``'s features (None: none): its counts, openings and part
+    matches, and the recorded episodes (tried hotspots that pulled)."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
-    from houseditto.pipeline.system import load_estimator
+    from houseditto.pipeline.system import load_estimator, scene_ranker
 
     robot = RecordingRobot(sim)
     parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)), cfg.system.explore,
-                                  tiles=tiles)
+                                  tiles=tiles, ranker=scene_ranker(scan, cfg.system, verifier))
     sim.reset()
     episodes = [e for e in robot.episodes if e["pulls"]]
     match = match_scene(parts, scan.xyz, scan.truth)
@@ -136,17 +137,18 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     with SimRobot(scene, s.scan, s.observe, seed=s.seed) as sim:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
-        lists, tiles = _hotspots(scan, s.affordance_weights, cfg, {OURS: load_verifier(s)})
+        verifier = load_verifier(s)
+        lists, tiles = _hotspots(scan, s.affordance_weights, cfg, {OURS: verifier})
         baseline_verifier = (HotspotVerifier.from_checkpoint(cfg.baseline_verifier_weights)
                              if cfg.baseline_verifier_weights else None)
         baseline, baseline_tiles = _hotspots(scan, cfg.annotation_weights, cfg,
                                              {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
         lists |= baseline
         loops = {}
-        loops[OURS], episodes = _run_loop(sim, lists[OURS], tiles, cfg, scan, q_scan)
+        loops[OURS], episodes = _run_loop(sim, lists[OURS], tiles, cfg, scan, q_scan, verifier)
         precision = {k: hotspot_pulls(sim, v, s.explore, cfg.precision_top_n) for k, v in lists.items()}
-        for name in (ANNOTATION, ANNOTATION_VERIFIED):
-            loops[name], _ = _run_loop(sim, lists[name], baseline_tiles, cfg, scan, q_scan)
+        for name, v in ((ANNOTATION, None), (ANNOTATION_VERIFIED, baseline_verifier)):
+            loops[name], _ = _run_loop(sim, lists[name], baseline_tiles, cfg, scan, q_scan, v)
         rows = _table2(episodes, joints, cfg)
     return {"format_version": RESULT_FORMAT, "scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],

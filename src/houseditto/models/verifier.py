@@ -84,6 +84,11 @@ class HotspotVerifier(nn.Module):
 
     def forward(self, crops: torch.Tensor, normal_z: torch.Tensor) -> torch.Tensor:
         """(B, P, 7), (B,) → (B,) logits."""
+        return self.head(self.embed(crops, normal_z)).squeeze(-1)
+
+    def embed(self, crops: torch.Tensor, normal_z: torch.Tensor) -> torch.Tensor:
+        """(B, P, 7), (B,) → (B, D) the head's input: the window's global feature, the hotspot's own
+        feature and ``normal_z`` (what the test-time adaptation compares hotspots by)."""
         xyz = crops[..., :3].contiguous()
         feats = crops[..., 3:7]
         levels = []
@@ -94,7 +99,7 @@ class HotspotVerifier(nn.Module):
         xyz1, f1 = levels[0]
         near = (xyz1.norm(dim=-1) <= self.cfg.centre_m)[..., None]  # first-level centroids at the hotspot
         centre = torch.where(near, f1, torch.zeros_like(f1)).max(1).values
-        return self.head(torch.cat([g, centre, normal_z[:, None]], -1)).squeeze(-1)
+        return torch.cat([g, centre, normal_z[:, None]], -1)
 
     @classmethod
     def from_checkpoint(cls, path) -> HotspotVerifier:

@@ -112,6 +112,20 @@ def scene_hotspots(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None) -
     return find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg.explore.nms, cfg.verify)
 
 
+def scene_ranker(scan, cfg: SystemConfig, verifier=None):
+    """The loop's test-time re-ranking (:class:`~houseditto.pipeline.loop.adaptation.OutcomeRanker`):
+    candidates compared by the ``verifier``'s features of their scan windows; without a verifier, or
+    with ``explore.adapt.enabled`` off, a ranker that keeps every order."""
+    from houseditto.pipeline.loop.adaptation import OutcomeRanker
+    from houseditto.pipeline.verifier import hotspot_embeddings
+
+    if verifier is None or not cfg.explore.adapt.enabled:
+        return OutcomeRanker(None, cfg.explore.adapt)
+    eyes = np.asarray(scan.meta["viewpoints"])
+    return OutcomeRanker(lambda hs: hotspot_embeddings(verifier, scan.xyz, scan.rgb, hs, eyes, cfg.verify),
+                         cfg.explore.adapt)
+
+
 def static_points(scan, parts, margin_m: float) -> np.ndarray:
     """(N,) bool: scan points farther than ``margin_m`` (m) from every part's segment."""
     from houseditto.pipeline.scene_model import near_segments

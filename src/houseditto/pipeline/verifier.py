@@ -129,21 +129,31 @@ def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray
     return crops, np.array([h.normal[2] for h in hotspots], np.float32)
 
 
+def _batched(model, fn, xyz, rgb, hotspots, eyes, cfg: VerifyConfig) -> list:
+    import torch
+
+    crops, nz = verifier_inputs(xyz, rgb, hotspots, eyes, cfg.crop.for_model(model), cfg.seed)
+    model.eval()
+    with torch.no_grad():
+        return [fn(torch.from_numpy(crops[i:i + cfg.batch_size]), torch.from_numpy(nz[i:i + cfg.batch_size])).numpy()
+                for i in range(0, len(crops), cfg.batch_size)]
+
+
 def verify_scores(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray,
                   cfg: VerifyConfig = VerifyConfig()) -> np.ndarray:
     """(H,) probability, per hotspot, that pulling there moves a part (the verifier's second look);
     the window's unset fields are the model's (:meth:`CropConfig.for_model`)."""
     import torch
 
-    batch_size = cfg.batch_size
-    crops, nz = verifier_inputs(xyz, rgb, hotspots, eyes, cfg.crop.for_model(model), cfg.seed)
-    model.eval()
-    out = []
-    with torch.no_grad():
-        for i in range(0, len(crops), batch_size):
-            logits = model(torch.from_numpy(crops[i:i + batch_size]), torch.from_numpy(nz[i:i + batch_size]))
-            out.append(torch.sigmoid(logits).numpy())
+    out = _batched(model, lambda c, n: torch.sigmoid(model(c, n)), xyz, rgb, hotspots, eyes, cfg)
     return np.concatenate(out) if out else np.zeros(0, np.float32)
+
+
+def hotspot_embeddings(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray,
+                       cfg: VerifyConfig = VerifyConfig()) -> np.ndarray:
+    """(H, D) the verifier's features of each hotspot's window (:meth:`HotspotVerifier.embed`)."""
+    out = _batched(model, model.embed, xyz, rgb, hotspots, eyes, cfg)
+    return np.concatenate(out).astype(np.float32) if out else np.zeros((0, 1), np.float32)
 
 
 def verified_hotspots(model, xyz: np.ndarray, rgb: np.ndarray, candidates, eyes: np.ndarray,

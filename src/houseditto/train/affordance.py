@@ -42,6 +42,8 @@ class AffordanceTrainConfig(RunConfig):
     """Voxel size of the training scans (m); recorded so that inference thins a scan to it."""
     blocks_per_scene: int = 16
     """Random blocks drawn from each training scene per epoch."""
+    colour_free_p: float = 0.0
+    """Probability that a training block's colours are removed (geometry and shading only)."""
     val_blocks_per_scene: int = 6
     """Fixed validation blocks per val scene."""
     val_scenes_for_hotspots: int = 3
@@ -116,7 +118,7 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     import torch
     from torch.utils.data import DataLoader
 
-    from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks
+    from houseditto.data.datasets import NO_AUGMENT, AffordanceBlocks, Augment
     from houseditto.models.affordance import AffordanceNet, bce_dice_loss
     from houseditto.train.loop import fit, set_seed
 
@@ -125,8 +127,9 @@ def train_affordance(cfg: AffordanceTrainConfig, progress: bool = True) -> list[
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     set_seed(cfg.seed)
-    train_ds = AffordanceBlocks(list(cfg.data), cfg.n_points, cfg.block_m, cfg.blocks_per_scene, seed=cfg.seed,
-                                label=cfg.label, mined=cfg.mined)
+    train_ds = AffordanceBlocks(list(cfg.data), cfg.n_points, cfg.block_m, cfg.blocks_per_scene,
+                                Augment(colour_free_p=cfg.colour_free_p), seed=cfg.seed, label=cfg.label,
+                                mined=cfg.mined)
     val_ds = AffordanceBlocks(list(cfg.val), cfg.n_points, cfg.block_m, cfg.val_blocks_per_scene, NO_AUGMENT,
                               seed=cfg.seed + 1)
     val_loader = DataLoader(val_ds, batch_size=cfg.batch_size, shuffle=False)

@@ -37,6 +37,10 @@ class VerifierTrainConfig(RunConfig):
     """Points drawn from each hotspot window."""
     voxel_m: float = VerifierInputs.voxel_m
     """Voxel size the collected windows were thinned to (m); recorded so that inference thins a scan to it."""
+    init: str = ""
+    """Start from these weights (a checkpoint or shipped weights) instead of random; ignored on resume."""
+    colour_free_p: float = 0.0
+    """Probability that a training window's colours are removed (geometry and shading only)."""
     max_hotspots: int = 200
     """Hotspots kept per val scene when comparing the verifier's precision with the affordance order."""
     net: VerifierNetConfig = field(default_factory=VerifierNetConfig)
@@ -89,7 +93,7 @@ def train_verifier(cfg: VerifierTrainConfig, progress: bool = True) -> list[dict
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     set_seed(cfg.seed)
-    train_ds = VerifierCrops(list(cfg.data), cfg.n_points, augment=True, seed=cfg.seed)
+    train_ds = VerifierCrops(list(cfg.data), cfg.n_points, augment=True, seed=cfg.seed, colour_free_p=cfg.colour_free_p)
     val_ds = VerifierCrops(list(cfg.val), cfg.n_points, augment=False, seed=cfg.seed + 1)
     model = HotspotVerifier(cfg.net, VerifierInputs(cfg.n_points, cfg.voxel_m))
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
@@ -98,7 +102,13 @@ def train_verifier(cfg: VerifierTrainConfig, progress: bool = True) -> list[dict
     def loss_fn(b):
         return torch.nn.functional.binary_cross_entropy_with_logits(model(b["crop"], b["normal_z"]), b["label"]), {}
 
+    def load_init():
+        if cfg.init:
+            from houseditto.weights import load_model
+
+            model.load_state_dict(load_model(cfg.init, "verifier").state)
+
     return fit(cfg, out, model, opt, sched, train_ds, loss_fn,
                lambda: evaluate_verifier(model, val_ds, cfg.batch_size, cfg.max_hotspots), "verifier", "val_ap",
-               progress)
+               progress, on_fresh_start=load_init)
 

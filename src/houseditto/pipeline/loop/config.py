@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from houseditto.conventions import PULL_M
 from houseditto.pipeline.hotspots import NMSConfig
+from houseditto.pipeline.loop.adaptation import AdaptConfig
 from houseditto.pipeline.loop.coverage import CoverageConfig
 
 
@@ -80,3 +81,5 @@ class ExploreConfig:
     """Floor cell size of the spread order (0: best score first over the whole scene)."""
     coverage: CoverageConfig = field(default_factory=CoverageConfig)
     """After the hotspots: the planar regions no hotspot reached (:mod:`~houseditto.pipeline.loop.coverage`)."""
+    adapt: AdaptConfig = field(default_factory=AdaptConfig)
+    """Test-time re-ranking by this scene's outcomes (:mod:`~houseditto.pipeline.loop.adaptation`)."""

@@ -8,7 +8,9 @@ filed as new or merged into the one it is. The scene is reset to its scanned sta
 hotspot. The hotspot phase ends when the queue is empty or after ``patience`` tries in a row found no
 new part; then the coverage phase (:mod:`~houseditto.pipeline.loop.coverage`) tries the planar regions
 no part covers yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent.
-``max_hotspots_tried`` bounds the tries of both phases. The log says why each phase ended.
+``max_hotspots_tried`` bounds the tries of both phases. The log says why each phase ended. With a
+``ranker`` (:mod:`~houseditto.pipeline.loop.adaptation`) every outcome re-ranks the untried hotspots
+and the order of the tiles: the scene's own outcomes are labels.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from enum import StrEnum
 import numpy as np
 
 from houseditto.pipeline.hotspots import Hotspot
+from houseditto.pipeline.loop.adaptation import OutcomeRanker
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.loop.coverage import Tile
 from houseditto.pipeline.loop.partbook import PartBook
@@ -97,12 +100,15 @@ def explore_part(robot: Robot, estimator, h: Hotspot, cfg: ExploreConfig, part_i
 
 
 def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: ExploreConfig, progress: bool = False,
-                     tiles: list[Tile] | None = None) -> tuple[list[DiscoveredPart], ExploreLog]:
+                     tiles: list[Tile] | None = None, ranker: OutcomeRanker | None = None
+                     ) -> tuple[list[DiscoveredPart], ExploreLog]:
     """Run the interaction loop (module docstring) over ``hotspots`` (best first), then over the
-    coverage ``tiles`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`; None: no coverage phase)."""
+    coverage ``tiles`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`; None: no coverage
+    phase); ``ranker``: the test-time re-ranking (None: the given orders)."""
     from tqdm import tqdm
 
     queue, book, log = HotspotQueue(hotspots, cfg), PartBook(cfg), ExploreLog()
+    ranker = ranker or OutcomeRanker(None)
     bar = tqdm(total=len(hotspots), desc="interact", unit="hotspot", disable=not progress)
 
     def attempt(h: Hotspot) -> bool:
@@ -110,6 +116,8 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
         log.tried += 1
         part = explore_part(robot, estimator, h, cfg, len(book.parts), log)
         new = part is not None and book.add(part)
+        ranker.observe(h, part is not None)
+        queue.rerank(ranker)
         if part is None:
             queue.failed(h)
         elif new:
@@ -133,7 +141,7 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
     log.stop_reason = log.hotspots_end
     if log.hotspots_end != StopReason.BUDGET and tiles is not None and cfg.coverage.enabled:
         log.coverage_tiles = len(tiles)
-        log.stop_reason = _cover(tiles, book, queue, log, cfg, attempt, progress)
+        log.stop_reason = _cover(tiles, book, queue, log, cfg, attempt, ranker, progress)
     log.deferred = queue.deferred
     parts, merges = book.consolidated()
     log.merged += merges
@@ -141,15 +149,19 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
 
 
 def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreLog, cfg: ExploreConfig,
-           attempt, progress: bool) -> StopReason:
+           attempt, ranker: OutcomeRanker, progress: bool) -> StopReason:
     """The coverage phase, in passes: every tile gets its next grasp that no found part covers (its
-    best first), up to ``tries_per_tile`` grasps each."""
+    best first), up to ``tries_per_tile`` grasps each; within a pass the tiles go in the ranker's
+    order of their next grasps (the given order until it is active)."""
     from tqdm import tqdm
 
     given = np.zeros(len(tiles), int)
     for _ in tqdm(range(cfg.coverage.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
-        for k, tile in enumerate(tiles):
-            for g in tile.grasps[given[k]:]:
+        todo = [k for k in range(len(tiles)) if given[k] < len(tiles[k].grasps)]
+        while todo:
+            nxt = ranker.scores([tiles[k].grasps[given[k]] for k in todo]) if ranker.active else None
+            k = todo.pop(int(np.argmax(nxt)) if nxt is not None else 0)
+            for g in tiles[k].grasps[given[k]:]:
                 given[k] += 1
                 if book.covers(g.point) or queue.near_failure(g, cfg.coverage.skip_failure_m):
                     continue

@@ -61,6 +61,15 @@ class HotspotQueue:
             return h
         return self.later.popleft() if self.later else None
 
+    def rerank(self, ranker) -> None:
+        """Reorder the untried hotspots by ``ranker``'s adapted scores (an
+        :class:`~houseditto.pipeline.loop.adaptation.OutcomeRanker`): the fresh ones in the spread
+        order of those scores, the deferred ones best first; unchanged while the ranker is inactive."""
+        if not ranker.active:
+            return
+        self.fresh = deque(spread_order(ranker.rescored(list(self.fresh)), self.cfg.spread_cell_m))
+        self.later = deque(ranker.rescored(list(self.later)))
+
     def failed(self, h: Hotspot) -> None:
         """Record that pulling ``h`` moved nothing (hotspots near it, facing its way, wait)."""
         self.failed_points = np.vstack([self.failed_points, h.point])
