@@ -48,7 +48,20 @@ def test_runtime_inputs_are_read_from_the_checkpoints():
     assert ArticulationNet.from_checkpoint(WEIGHTS / "articulation_full.pt").inputs.n_points == 1024
 
 
-@pytest.mark.parametrize("name", ["affordance.pt", "affordance_static.pt", "affordance_annotation.pt"])
+def test_weights_without_a_checksum_file_load_with_a_warning(tmp_path, caplog):
+    import shutil
+
+    shutil.copy(WEIGHTS / "verifier.pt", tmp_path / "mine.pt")
+    with caplog.at_level("WARNING", logger="houseditto"):
+        assert load_model(tmp_path / "mine.pt", "verifier").kind == "verifier"
+    assert "no SHA256SUMS beside it; loaded without a checksum check" in caplog.text
+    (tmp_path / "SHA256SUMS").write_text("0" * 64 + "  other.pt\n")
+    with pytest.raises(InputFileError, match=r"no checksum for mine\.pt"):
+        load_model(tmp_path / "mine.pt", "verifier")
+
+
+@pytest.mark.parametrize("name", ["affordance.pt", "affordance_static.pt", "affordance_annotation.pt",
+                                  "affordance_apartments.pt"])
 def test_shipped_affordance_weights_load_with_checksums(name):
     model = load_affordance_model(WEIGHTS / name)
     assert sum(p.numel() for p in model.parameters()) > 500_000
@@ -60,7 +73,7 @@ def test_shipped_articulation_weights_load_with_checksums(variant):
     assert model.cfg.variant == variant and sum(p.numel() for p in model.parameters()) > 1_000_000
 
 
-@pytest.mark.parametrize("name", ["verifier.pt", "verifier_last.pt"])
+@pytest.mark.parametrize("name", ["verifier.pt", "verifier_last.pt", "verifier_apartments.pt"])
 def test_shipped_verifier_weights_load_with_checksums(name):
     model = HotspotVerifier.from_checkpoint(WEIGHTS / name)
     assert sum(p.numel() for p in model.parameters()) > 300_000

@@ -133,13 +133,19 @@ class LoadedModel:
 def load_model(path: str | Path, kind: str) -> LoadedModel:
     """Read the ``kind`` checkpoint at ``path`` for inference.
 
-    Verifies the checksum when a ``SHA256SUMS`` sits beside the file, then refuses a file that holds
-    another kind of model (one line naming the file, the expected and the found kind). A file without
-    a stored ``kind`` (written before kinds were stored) is accepted for any kind.
+    Verifies the checksum when a ``SHA256SUMS`` sits beside the file (without one, e.g. a user's own
+    training run, the file is loaded with a logged warning that it was not verified), then refuses a
+    file that holds another kind of model (one line naming the file, the expected and the found kind).
+    A file without a stored ``kind`` (written before kinds were stored) is accepted for any kind.
     """
     path = Path(path)
     if not path.is_file():
         raise InputFileError(path, f"{kind} weights file not found")
+    if not (path.parent / SUMS_NAME).is_file():
+        import logging
+
+        logging.getLogger("houseditto").warning("%s: no %s beside it; loaded without a checksum check", path,
+                                                SUMS_NAME)
     verify_checksum(path)
     ck = load_checkpoint(path)
     found = ck.get("kind")
