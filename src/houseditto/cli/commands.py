@@ -174,12 +174,15 @@ def cmd_train_verifier(args) -> int:
 def cmd_hotspots(args) -> int:
     import numpy as np
 
+    from houseditto.outputs import check_output_file
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import NMSConfig, find_hotspots, save_hotspots
     from houseditto.pipeline.system import SystemConfig, load_affordance, load_verifier
     from houseditto.scan_io import load_scan
     from houseditto.viz.scene_views import write_affordance_viewer
 
+    html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
+    check_output_file(args.out), check_output_file(html)  # before any compute
     system = apply(SystemConfig(), args, ("affordance_weights", "verifier_weights"))
     affordance, verifier = load_affordance(system.affordance_weights), load_verifier(system)  # bad files fail first
     scan = load_scan(args.scan, args.up)
@@ -192,9 +195,8 @@ def cmd_hotspots(args) -> int:
         hotspots = find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg)
     else:
         hotspots = find_hotspots(scan.xyz, scores, eyes, cfg)
-    save_hotspots(args.out, hotspots, str(args.scan), cfg, verifier=system.verifier_weights or None)
-    html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
     write_affordance_viewer(scan, scores, hotspots, html, f"hotspots: {Path(args.scan).name}")
+    save_hotspots(args.out, hotspots, str(args.scan), cfg, verifier=system.verifier_weights or None)  # last
     say(args, f"wrote {args.out} ({len(hotspots)} hotspots, score ≥ {cfg.min_score}) and {html}")
     return 0
 
@@ -204,16 +206,22 @@ def cmd_run(args) -> int:
 
     from houseditto.app import run_recorded, run_scene
     from houseditto.errors import InputFileError
-    from houseditto.pipeline.system import PRESETS
+    from houseditto.outputs import check_output_dir, staged_dir
+    from houseditto.pipeline.system import PRESETS, default_scene
 
     cfg = apply(PRESETS[args.preset], args, SYSTEM_FLAGS)
     cfg = replace(cfg, explore=apply(cfg.explore, args, ("max_hotspots_tried", "refine_rounds")))
-    if args.scan or args.interactions:
-        if not (args.scan and args.interactions):
-            raise InputFileError(args.scan or args.interactions, "--scan and --interactions go together")
-        run_recorded(args.scan, args.interactions, args.out, args.up, cfg, progress=not args.quiet)
-    else:
-        run_scene(args.scene, args.out, cfg, progress=not args.quiet)
+    if (args.scan or args.interactions) and not (args.scan and args.interactions):
+        raise InputFileError(args.scan or args.interactions, "--scan and --interactions go together")
+    check_output_dir(args.out)
+    scene = args.scene
+    if not args.scan and scene is None:  # the generated default scene is an input: it goes to OUT/scene directly
+        scene = default_scene(Path(args.out) / "scene")
+    with staged_dir(args.out) as stage:  # filled into --out only when the whole run succeeded
+        if args.scan:
+            run_recorded(args.scan, args.interactions, stage, args.up, cfg, progress=not args.quiet)
+        else:
+            run_scene(scene, stage, cfg, progress=not args.quiet)
     if not args.quiet:
         print(Path(args.out, "report.md").read_text())
         print(f"outputs in {args.out}/: articulation.json, scene.urdf, viewer.html, report.md")
