@@ -78,7 +78,8 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)
     model = SceneModel(parts, scan.xyz[keep], scan.rgb[keep], str(scene_path),
-                       {**log.to_dict(), "hotspots": len(hotspots), "scan_points": len(scan)})
+                       {**log.to_dict(), "hotspots": len(hotspots), "scan_points": len(scan),
+                        "simulator_faults": list(robot.faults)})
     evaluation = None
     if scan.truth is not None and scan.truth.joints:
         from houseditto.eval.scene_match import evaluate_scene
