@@ -122,3 +122,19 @@ def test_outputs_are_checked_before_compute_and_written_only_on_success(tmp_path
         (stage / "report.md").write_text("the new run")
         (stage / "parts").mkdir()
     assert (out / "report.md").read_text() == "the new run" and (out / "parts").is_dir()
+
+
+def test_library_messages_go_to_the_houseditto_logger_and_the_cli_shows_them_on_stderr(capsys):
+    import logging
+
+    from houseditto.logs import configure, log
+
+    configure(quiet=False)
+    log.info("a stage")
+    configure(quiet=True)
+    log.info("hidden")
+    log.warning("a warning")
+    err = capsys.readouterr().err
+    assert "[houseditto] a stage" in err and "hidden" not in err and "[houseditto] a warning" in err
+    assert log is logging.getLogger("houseditto") and sum(type(h).__name__ == "_TqdmHandler" for h in log.handlers) == 1
+    configure(quiet=False)

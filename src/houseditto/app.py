@@ -129,7 +129,8 @@ def export_all(model, out: Path, name: str, timings: dict, evaluation: dict | No
 
 
 def _stage(progress: bool, text: str) -> None:
+    """A stage of a run, logged (``houseditto`` logger, INFO) when ``progress``."""
     if progress:
-        from tqdm import tqdm
+        from houseditto.logs import log
 
-        tqdm.write(f"[houseditto] {text}")
+        log.info(text)

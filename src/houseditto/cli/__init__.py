@@ -25,6 +25,9 @@ def main(argv: list[str] | None = None) -> int:
     verb = next((a for a in argv if a in VERBS), "")
     args = build_parser(verb).parse_args(argv)
     args.argv = argv
+    from houseditto.logs import configure
+
+    configure(quiet=getattr(args, "quiet", False))
     try:
         return int(args.func(args) or 0)
     except HousedittoError as exc:

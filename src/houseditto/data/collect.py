@@ -123,6 +123,8 @@ def run_scenes(job: Callable, root: Path, seeds: list[int], cfg, workers: int, d
     resume skips finished scenes), with a progress bar; failures are reported, never fatal."""
     from tqdm import tqdm
 
+    from houseditto.logs import log
+
     if executor not in EXECUTORS:
         raise HousedittoError(f"unknown executor {executor!r}; choose from {', '.join(EXECUTORS)}")
     todo = [s for s in seeds if s not in done_seeds(root)]
@@ -132,7 +134,7 @@ def run_scenes(job: Callable, root: Path, seeds: list[int], cfg, workers: int, d
         failed += not outcome.ok
         bar.set_postfix(failed=failed)
         if not outcome.ok:
-            tqdm.write(f"scene {outcome.seed} skipped: {outcome.message}")
+            log.warning("scene %d skipped: %s", outcome.seed, outcome.message)
         bar.update(1)
     bar.close()
 

@@ -80,10 +80,11 @@ def train_epoch(model, opt, loader, loss_fn, desc: str, progress: bool) -> float
 
 
 def log_epoch(metrics: dict, progress: bool) -> None:
+    """One JSON line of the epoch's metrics on the ``houseditto`` logger (INFO) when ``progress``."""
     if progress:
-        from tqdm import tqdm
+        from houseditto.logs import log
 
-        tqdm.write(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
+        log.info(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in metrics.items()}))
 
 
 def resume(out: Path, model, opt, sched) -> tuple[list[dict], int]:
