@@ -69,8 +69,9 @@ def refine(robot: Robot, estimator, first: Round, normal, cfg: ExploreConfig) ->
     from houseditto.geometry import estimate_normals
 
     rounds = [first]
-    centre = mobile_segment(first.estimate, first.interaction.before.cloud.xyz, first.interaction.contact_before,
-                            cfg).mean(axis=0)
+    segment = mobile_segment(first.estimate, first.interaction.before.cloud.xyz, first.interaction.contact_before,
+                             cfg)
+    centre = segment.mean(axis=0) if len(segment) else np.asarray(first.interaction.contact_before, np.float64)
     n = unit(normal)
     for _ in range(cfg.refine_rounds):
         last = rounds[-1]
