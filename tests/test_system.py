@@ -122,19 +122,43 @@ def test_urdf_reloads_and_moves_onto_the_observed_cloud(cabinet_run):
         pb.disconnect(cid)
 
 
-def test_recorded_example_on_a_y_up_noisy_scan(tmp_path):
-    """The committed real-world-style example (noisy scan, hand interactions, y up) gives every part."""
-    from houseditto.scan_io import to_z_up
+def test_recorded_example_in_millimetres_on_a_tilted_floor_is_levelled_and_given_back(tmp_path):
+    """The committed real-world-style example (noisy scan, hand interactions, y up), re-expressed in
+    millimetres with the floor tilted 3° and offset: ``--level`` finds every part, and
+    ``input_frame.json`` gives their axes back in that frame."""
+    from houseditto.scan_io import from_z_up, read_cloud_file, to_z_up, write_ply
 
-    summary = run_recorded(EXAMPLE / "scan.ply", EXAMPLE / "interactions", tmp_path, up="y", progress=False)
+    a = np.deg2rad(3.0)
+    tilt = np.array([[np.cos(a), 0.0, np.sin(a)], [0.0, 1.0, 0.0], [-np.sin(a), 0.0, np.cos(a)]])
+
+    def sensor(xyz_y_up):  # metres, y up → the tilted, offset millimetre frame (still y up)
+        return from_z_up((to_z_up(np.asarray(xyz_y_up, np.float64), "y") @ tilt.T + [0.3, 0.2, 0.5]) * 1000.0, "y")
+
+    scan = read_cloud_file(EXAMPLE / "scan.ply", "z")
+    write_ply(tmp_path / "scan.ply", sensor(scan.xyz).astype(np.float32), scan.rgb)
+    doc = json.loads((EXAMPLE / "interactions" / "interactions.json").read_text())
+    (tmp_path / "rec").mkdir()
+    for rec in doc["interactions"]:
+        for key in ("before", "after"):
+            c = read_cloud_file(EXAMPLE / "interactions" / rec[key], "z")
+            write_ply(tmp_path / "rec" / rec[key], sensor(c.xyz).astype(np.float32), c.rgb)
+            rec[f"contact_{key}"] = sensor([rec[f"contact_{key}"]])[0].tolist()
+            if f"eyes_{key}" in rec:
+                rec[f"eyes_{key}"] = sensor(rec[f"eyes_{key}"]).tolist()
+    (tmp_path / "rec" / "interactions.json").write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    summary = run_recorded(tmp_path / "scan.ply", tmp_path / "rec", out, up="y", progress=False, level=True)
     truth = json.loads((EXAMPLE / "truth.json").read_text())["joints"]
-    model = SceneModel.load(tmp_path)
-    assert summary["headline"]["parts found"] == len(truth) == 3
-    for t in truth:
-        axis = to_z_up(np.asarray(t["axis"])[None], "y")[0]
-        err = min(np.rad2deg(axis_angle_error(p.axis, axis)) for p in model.parts if p.joint_type == t["joint_type"])
+    back = json.loads((out / "input_frame.json").read_text())
+    assert summary["headline"]["parts found"] == len(truth) == 3 and back["frame"]["scale"] == pytest.approx(1e-3)
+    model = SceneModel.load(out)
+    assert min(float(np.min(p.pivot[2])) for p in model.parts) > -0.05  # the levelled frame: floor at z = 0
+    for t in truth:  # the truth's axis in the tilted sensor frame (directions: rotated, not shifted or scaled)
+        axis = from_z_up(to_z_up(np.asarray(t["axis"])[None], "y") @ tilt.T, "y")[0]
+        err = min(np.rad2deg(axis_angle_error(np.asarray(p["axis"]), axis)) for p in back["parts"]
+                  if p["joint_type"] == t["joint_type"])
         assert err < 5.0, (t["name"], err)
-    assert (tmp_path / "scene.urdf").exists() and (tmp_path / "viewer.html").exists()
+    assert (out / "scene.urdf").exists() and (out / "viewer.html").exists()
 
 
 def test_recorded_input_errors_name_the_file(tmp_path):

@@ -19,6 +19,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from houseditto.pipeline.system import (
     SystemConfig,
     default_scene,
@@ -32,6 +34,8 @@ from houseditto.pipeline.system import (
 )
 
 DEFAULT = SystemConfig()
+FRAME_NOTES = {False: "outputs are z-up; a y-up input (x, y, z) is (x, -z, y) here",
+               True: "outputs are levelled (metres, z up, floor at z = 0): see input_frame.json"}
 """The default settings (:data:`houseditto.pipeline.system.PRESETS` names others)."""
 
 
@@ -90,23 +94,49 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
 
 
 def run_recorded(scan_path: str | Path, interactions_dir: str | Path, out_dir: str | Path, up: str = "z",
-                 cfg: SystemConfig = DEFAULT, progress: bool = True) -> dict:
-    """Estimate the parts of recorded interactions on a user's scan and export the twin."""
+                 cfg: SystemConfig = DEFAULT, progress: bool = True, level: bool = False) -> dict:
+    """Estimate the parts of recorded interactions on a user's scan and export the twin. ``level``:
+    fix the units (millimetres) and level the floor to z = 0 first
+    (:func:`houseditto.scan_io.frame.level_frame`); ``input_frame.json`` then gives the transform and
+    every part's axis and pivot back in the input's own frame and units."""
     from houseditto.pipeline.recorded import estimate_recorded, load_interactions
     from houseditto.pipeline.scene_model import SceneModel, group_objects
-    from houseditto.scan_io import load_scan
+    from houseditto.scan_io import load_levelled_scan, load_scan
 
     t0 = time.perf_counter()
-    scan = load_scan(scan_path, up)
-    interactions = load_interactions(interactions_dir)
+    frame = None
+    if level:
+        scan, frame = load_levelled_scan(scan_path, up)
+    else:
+        scan = load_scan(scan_path, up)
+    interactions = load_interactions(interactions_dir, frame)
     _stage(progress, f"{len(interactions)} recorded interactions on {len(scan):,} scan points")
     parts = estimate_recorded(interactions, load_estimator(cfg), cfg.explore)
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)
     model = SceneModel(parts, scan.xyz[keep], scan.rgb[keep], str(scan_path),
                        {"recorded_interactions": len(interactions), "scan_points": len(scan),
-                        "input_up": up, "frame_note": "outputs are z-up; a y-up input (x, y, z) is (x, -z, y) here"})
-    return export_all(model, Path(out_dir), Path(scan_path).stem, {"total_s": time.perf_counter() - t0}, None)
+                        "input_up": up, "frame_note": FRAME_NOTES[frame is not None]})
+    summary = export_all(model, Path(out_dir), Path(scan_path).stem, {"total_s": time.perf_counter() - t0}, None)
+    if frame is not None:
+        write_input_frame(Path(out_dir) / "input_frame.json", model.parts, frame)
+    return summary
+
+
+def write_input_frame(path: Path, parts, frame) -> None:
+    """The input → world transform and each part's joint in the input's frame and units."""
+    from houseditto.io_utils import atomic_write_json
+
+    rows = []
+    for p in parts:
+        unit_scale = 1.0 if p.joint_type == "revolute" else 1.0 / frame.scale
+        rows.append({"part": p.id, "joint_type": p.joint_type,
+                     "axis": frame.direction_to_input(p.axis)[0].tolist(),
+                     "pivot": frame.to_input(np.asarray(p.pivot)[None])[0].tolist(),
+                     "range": [float(v) * unit_scale for v in p.range]})
+    atomic_write_json(path, {"format_version": 1, "frame": frame.to_dict(), "parts": rows,
+                             "note": "x_world = input_to_world @ [x_input, 1]; revolute ranges in rad, "
+                                     "prismatic ranges in the input's length unit"})
 
 
 def export_all(model, out: Path, name: str, timings: dict, evaluation: dict | None) -> dict:

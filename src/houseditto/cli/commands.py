@@ -178,14 +178,14 @@ def cmd_hotspots(args) -> int:
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import NMSConfig, find_hotspots, save_hotspots
     from houseditto.pipeline.system import SystemConfig, load_affordance, load_verifier
-    from houseditto.scan_io import load_scan
+    from houseditto.scan_io import load_levelled_scan, load_scan
     from houseditto.viz.scene_views import write_affordance_viewer
 
     html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
     check_output_file(args.out), check_output_file(html)  # before any compute
     system = apply(SystemConfig(), args, ("affordance_weights", "verifier_weights"))
     affordance, verifier = load_affordance(system.affordance_weights), load_verifier(system)  # bad files fail first
-    scan = load_scan(args.scan, args.up)
+    scan = load_levelled_scan(args.scan, args.up)[0] if args.level else load_scan(args.scan, args.up)
     scores = predict_affordance(affordance, scan, progress=not args.quiet)
     eyes = np.asarray(scan.meta.get("viewpoints") or [[*scan.xyz[:, :2].mean(axis=0), 1.2]])
     cfg = apply(NMSConfig(), args, ("min_score", "radius_m"))
@@ -219,7 +219,7 @@ def cmd_run(args) -> int:
         scene = default_scene(Path(args.out) / "scene")
     with staged_dir(args.out) as stage:  # filled into --out only when the whole run succeeded
         if args.scan:
-            run_recorded(args.scan, args.interactions, stage, args.up, cfg, progress=not args.quiet)
+            run_recorded(args.scan, args.interactions, stage, args.up, cfg, progress=not args.quiet, level=args.level)
         else:
             run_scene(scene, stage, cfg, progress=not args.quiet)
     if not args.quiet:

@@ -87,6 +87,9 @@ def _run(s, common) -> None:
     s.add_argument("--scan", default=None, help="a real scan (.ply/.pcd/.npz, metres) instead of a simulated scene")
     s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
     s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis (with --scan)")
+    s.add_argument("--level", action="store_true",
+                   help="with --scan: fix millimetre units and level the floor to z = 0 first; input_frame.json "
+                        "gives the transform and the joints back in the scan's own frame")
     add_flag(s, Flag(EXPLORE, "max_hotspots_tried", ("--max-hotspots",)))
     add_flag(s, Flag(EXPLORE, "refine_rounds", help="refinement rounds per part"))
     add_flag(s, Flag(SYSTEM, "geometry", ("--no-geometry",), help="network estimate only (no geometric stage)"),
@@ -182,6 +185,8 @@ def _hotspots(s, common) -> None:
     add_flag(s, Flag(SYSTEM, "affordance_weights", ("--weights",)))
     add_flag(s, Flag(SYSTEM, "verifier_weights", ("--verifier",)))
     s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis")
+    s.add_argument("--level", action="store_true",
+                   help="fix millimetre units and level the floor to z = 0 first (hotspots in that frame)")
     add_flag(s, Flag(NMS, "min_score"))
     add_flag(s, Flag(NMS, "radius_m", ("--radius",)))
     s.add_argument("--html", default=None, help="viewer page (default: beside --out)")

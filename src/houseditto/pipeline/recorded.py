@@ -59,8 +59,10 @@ def _eyes(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray | None
     return to_z_up(v, up)
 
 
-def load_interactions(folder: str | Path) -> list[Interaction]:
-    """Read ``folder/interactions.json`` and the clouds it names; problems raise :class:`InputFileError`."""
+def load_interactions(folder: str | Path, frame=None) -> list[Interaction]:
+    """Read ``folder/interactions.json`` and the clouds it names; problems raise :class:`InputFileError`.
+    ``frame`` (a :class:`~houseditto.scan_io.frame.InputFrame`, the scan's): clouds, contacts and
+    camera positions are mapped into its world frame (units fixed, floor level at z = 0)."""
     from houseditto.io_utils import read_json_document
     from houseditto.scan_io import read_cloud_file
 
@@ -83,7 +85,18 @@ def load_interactions(folder: str | Path) -> list[Interaction]:
             seen.append(Observation(cloud, _eyes(path, i, rec, f"eyes_{key}", up)))
         out.append(Interaction(*seen, _point(path, i, rec, "contact_before", up),
                                _point(path, i, rec, "contact_after", up)))
-    return out
+    return out if frame is None else [_to_world(rec, frame) for rec in out]
+
+
+def _to_world(rec: Interaction, frame) -> Interaction:
+    from houseditto.types import PointCloud
+
+    def obs(o: Observation) -> Observation:
+        eyes = None if o.eyes is None else frame.to_world(o.eyes)
+        return Observation(PointCloud(frame.to_world(o.cloud.xyz), o.cloud.rgb), eyes)
+
+    return Interaction(obs(rec.before), obs(rec.after), frame.to_world(rec.contact_before[None])[0],
+                       frame.to_world(rec.contact_after[None])[0])
 
 
 def estimate_recorded(interactions: list[Interaction], estimator, cfg: ExploreConfig) -> list[DiscoveredPart]:

@@ -107,7 +107,29 @@ def to_z_up(xyz: np.ndarray, up: str) -> np.ndarray:
     raise ValueError(f"up must be 'z' or 'y', got {up!r}")
 
 
+def from_z_up(xyz: np.ndarray, up: str) -> np.ndarray:
+    """The inverse of :func:`to_z_up`: z-up points back into a frame whose up axis is ``up``."""
+    if up == "z":
+        return xyz
+    if up == "y":
+        return np.stack([xyz[:, 0], xyz[:, 2], -xyz[:, 1]], 1)
+    raise ValueError(f"up must be 'z' or 'y', got {up!r}")
+
+
 def load_scan(path: str | Path, up: str = "z") -> ScenePointCloud:
     """A scene cloud from ``.npz`` (houseditto), ``.ply`` or ``.pcd``, in the z-up world frame."""
     c = read_cloud_file(path, up)
     return ScenePointCloud(c.xyz, c.rgb, c.truth, c.meta)
+
+
+def load_levelled_scan(path: str | Path, up: str = "z", cfg=None):
+    """``(scan, frame)``: the scan of :func:`load_scan` with its units fixed and its floor levelled to
+    z = 0 (:func:`houseditto.scan_io.frame.level_frame`), and that frame (to map results back)."""
+    from houseditto.scan_io.frame import LevelConfig, level_frame
+
+    c = read_cloud_file(path, up)
+    frame = level_frame(c.xyz, up, cfg or LevelConfig())
+    meta = dict(c.meta)
+    if meta.get("viewpoints") is not None:
+        meta["viewpoints"] = frame.to_world(np.asarray(meta["viewpoints"], np.float64)).tolist()
+    return ScenePointCloud(frame.to_world(c.xyz), c.rgb, c.truth, meta), frame
