@@ -92,6 +92,16 @@ def test_tables_aggregate_over_scenes_with_both_definitions():
             assert lo <= row[key] + 1e-12 and row[key] <= hi + 1e-12, key
 
 
+def test_a_run_without_baselines_reports_ours_rows_only():
+    scenes = [_scene(3, 4, 2, 8, np.deg2rad(20), 1, 2), _scene(1, 6, 1, 2, np.deg2rad(10), 1, 1)]
+    for r in scenes:
+        for k in [k for k in r["loops"] if k != "ours"]:
+            del r["loops"][k], r["precision_at_n"]["lists"][k]
+    t = tables(scenes)
+    assert list(t["table1"]) == ["ours w/o refinement", "ours"] and list(t["discovery"]) == ["ours"]
+    assert t["table1"]["ours"]["precision"] == pytest.approx(0.4)
+
+
 def test_bootstrap_resamples_scenes_with_a_fixed_seed():
     b = SceneBootstrap(2, BootstrapConfig(resamples=2000, seed=0))
     v, lo, hi = b.ratio([1, 0], [1, 1])  # one scene all hits, one none: resamples give 0, 0.5 or 1

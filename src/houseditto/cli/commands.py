@@ -246,7 +246,7 @@ def cmd_eval(args) -> int:
         return 0
     out = Path(args.out)
     command = "houseditto " + " ".join(shlex.quote(a) for a in args.argv)
-    cfg = apply(BenchmarkConfig(), args, ("precision_top_n",))
+    cfg = apply(BenchmarkConfig(), args, ("precision_top_n", "baselines"))
     system = cfg.system
     cfg = replace(cfg, system=replace(system, explore=apply(system.explore, args, ("max_hotspots_tried",))))
     executor = replace(apply(ExecutorConfig(), args, ("ray_address", "ray_cpus", "ray_memory_gb")),

@@ -113,6 +113,9 @@ def _eval(s, common) -> None:
     s.add_argument("--report-only", default=None, metavar="OUT",
                    help="evaluate nothing: rebuild OUT/benchmark.json and .md from OUT/benchmark_scenes/*.json")
     add_flag(s, Flag(BENCHMARK, "precision_top_n", ("--top-n",)))
+    add_flag(s, Flag(BENCHMARK, "baselines", ("--no-baselines",),
+                     help="ours alone: skip the annotation-style map's two loops (about a third of the time; "
+                          "Table I then has ours' rows only)"), action="store_const", const=False)
     add_flag(s, Flag(EXPLORE, "max_hotspots_tried", ("--max-hotspots",),
                      help="stop each loop after this many tried hotspots (0: no limit; a quick check, not a result)"))
     s.add_argument("--executor", choices=["local", "ray"], default="local",

@@ -58,6 +58,9 @@ class BenchmarkConfig:
     """Articulation weights of the ScrewNet-style baseline."""
     no_heatmap_weights: str = packaged("articulation_no-heatmap.pt")
     """Articulation weights of the w/o-heatmaps ablation."""
+    baselines: bool = True
+    """Run the annotation-style map's two loops too (off: ours alone, about a third of the time; Table I
+    then has ours' rows only)."""
     precision_top_n: int = 50
     """N of Table I's precision at N: the first N hotspots per scene of every method's list (paper-style
     top-N, the same for every method and independent of how far ours' loop went)."""
@@ -140,14 +143,16 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         verifier = load_verifier(s)
         lists, tiles = _hotspots(scan, s.affordance_weights, cfg, {OURS: verifier})
         baseline_verifier = (HotspotVerifier.from_checkpoint(cfg.baseline_verifier_weights)
-                             if cfg.baseline_verifier_weights else None)
-        baseline, baseline_tiles = _hotspots(scan, cfg.annotation_weights, cfg,
-                                             {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
-        lists |= baseline
+                             if cfg.baseline_verifier_weights and cfg.baselines else None)
+        baseline_tiles = None
+        if cfg.baselines:
+            baseline, baseline_tiles = _hotspots(scan, cfg.annotation_weights, cfg,
+                                                 {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
+            lists |= baseline
         loops = {}
         loops[OURS], episodes = _run_loop(sim, lists[OURS], tiles, cfg, scan, q_scan, verifier)
         precision = {k: hotspot_pulls(sim, v, s.explore, cfg.precision_top_n) for k, v in lists.items()}
-        for name, v in ((ANNOTATION, None), (ANNOTATION_VERIFIED, baseline_verifier)):
+        for name, v in ((ANNOTATION, None), (ANNOTATION_VERIFIED, baseline_verifier)) if cfg.baselines else ():
             loops[name], _ = _run_loop(sim, lists[name], baseline_tiles, cfg, scan, q_scan, v)
         rows = _table2(episodes, joints, cfg)
     return {"format_version": RESULT_FORMAT, "scene": scene.name,

@@ -95,6 +95,8 @@ def _add_means(out: dict, boot: SceneBootstrap, per_scene_rows: list[list[dict]]
 def _table1(results: list[dict], boot: SceneBootstrap) -> dict:
     t1 = {}
     for name, (loop, opened) in TABLE_I_METHODS.items():
+        if any(loop not in r["loops"] for r in results):  # a run without the baselines
+            continue
         row: dict = {}
         lists = [r["precision_at_n"]["lists"][loop] for r in results]
         loops = [r["loops"][loop] for r in results]
