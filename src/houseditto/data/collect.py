@@ -127,6 +127,8 @@ def run_scenes(job: Callable, root: Path, seeds: list[int], cfg, workers: int, d
 
     if executor not in EXECUTORS:
         raise HousedittoError(f"unknown executor {executor!r}; choose from {', '.join(EXECUTORS)}")
+    for stale in (root / "shards").glob(".*.tmp"):  # half-written by a killed run (atomic writes' temp files)
+        stale.unlink(missing_ok=True)
     todo = [s for s in seeds if s not in done_seeds(root)]
     bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), desc=desc, unit="scene", disable=not progress)
     failed = 0

@@ -1,0 +1,54 @@
+"""Long jobs killed with SIGKILL mid-way resume to the results of a straight run."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+COLLECT = """
+import sys
+from dataclasses import replace
+from houseditto.data.collect import collect
+from houseditto.data.exploration import CollectConfig
+from houseditto.sim.sensing import ObserveConfig, ScanConfig
+cfg = replace(CollectConfig(), tries=30, max_parts=2, scan=ScanConfig(width=240, height=180, voxel_m=0.03),
+              observe=ObserveConfig(width=240, height=180))
+collect(sys.argv[1], "train", [int(s) for s in sys.argv[2:]], cfg, workers=1, progress=False)
+"""
+
+
+def _kill_when(proc: subprocess.Popen, ready, timeout_s: float = 600.0) -> None:
+    """SIGKILL ``proc`` as soon as ``ready()`` holds (it must not have finished by itself)."""
+    t0 = time.monotonic()
+    while not ready():
+        assert proc.poll() is None, "the job finished before it could be killed"
+        assert time.monotonic() - t0 < timeout_s
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+def test_a_killed_collection_resumes_to_the_straight_runs_shards(dataset, tmp_path):
+    from conftest import TINY
+    from houseditto.data.collect import collect
+
+    root, seeds, _ = dataset  # the straight run: the same seeds and config, never interrupted
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-c", COLLECT, str(killed), *map(str, seeds)],
+                            env={**os.environ, "PYTHONPATH": str(Path(__file__).parent)})
+    _kill_when(proc, lambda: len(list((killed / "shards").glob("*.json"))) >= 1)
+    assert proc.returncode == -signal.SIGKILL and len(list((killed / "shards").glob("*.json"))) < len(seeds)
+    collect(killed, "train", seeds, TINY, workers=1, progress=False)  # the same command, rerun
+    for s in seeds:
+        name = f"scene_{s:07d}.npz"
+        with np.load(root / "shards" / name) as a, np.load(killed / "shards" / name) as b:
+            assert sorted(a.files) == sorted(b.files)
+            for k in a.files:
+                assert np.array_equal(a[k], b[k]), (name, k)
+    assert not list(killed.rglob("*.tmp"))  # a half-written file of the killed run is cleared on resume
