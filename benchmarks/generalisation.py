@@ -44,6 +44,7 @@ def _variants() -> dict[str, SystemConfig]:
         "apartment-weights": replace(base, affordance_weights=packaged("affordance_apartments.pt"),
                                      verifier_weights=packaged("verifier_apartments.pt"),
                                      explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
+        "no-colour-removal": replace(base, affordance_weights=packaged("affordance_broad_colour.pt")),
         "apartment-weights-no-coverage": replace(
             base, affordance_weights=packaged("affordance_apartments.pt"),
             verifier_weights=packaged("verifier_apartments.pt"),
@@ -54,8 +55,10 @@ def _variants() -> dict[str, SystemConfig]:
 
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
-``no-coverage``: without the coverage phase; ``apartment-weights``: the previous release's map and
-verifier (trained on the plain apartments only, with colour), coverage on, no adaptation;
+``no-coverage``: without the coverage phase; ``no-colour-removal``: the map trained on the same broad
+data without colour removal (``--colour-free-p 0``; the verifier as shipped); ``apartment-weights``:
+the previous release's map and verifier (trained on the plain apartments only, with colour), coverage
+on, no adaptation;
 ``apartment-weights-no-coverage``: that release's loop as it was before the coverage phase."""
 
 
