@@ -19,38 +19,38 @@
     <collision name="static_11"><origin xyz="-0.275 -0.375 0.4833"/><geometry><box size="0.05 0.05 0.7017"/></geometry></collision>
     <collision name="static_12"><origin xyz="-0.275 0.375 0.4821"/><geometry><box size="0.05 0.05 0.704"/></geometry></collision>
     <collision name="static_13"><origin xyz="-0.225 -0.375 0.496"/><geometry><box size="0.05 0.05 0.6761"/></geometry></collision>
-    <collision name="static_14"><origin xyz="0.0086 0 0.8091"/><geometry><box size="0.5171 0.7 0.05"/></geometry></collision>
+    <collision name="static_14"><origin xyz="0.0082 0 0.8091"/><geometry><box size="0.5164 0.7 0.05"/></geometry></collision>
     <collision name="static_15"><origin xyz="-0.225 0.375 0.4985"/><geometry><box size="0.05 0.05 0.6712"/></geometry></collision>
     <collision name="static_16"><origin xyz="-0.1541 -0.375 0.4808"/><geometry><box size="0.09 0.05 0.7067"/></geometry></collision>
     <collision name="static_17"><origin xyz="-0.1524 0.375 0.4815"/><geometry><box size="0.0941 0.05 0.7053"/></geometry></collision>
     <collision name="static_18"><origin xyz="-0.075 -0.375 0.4945"/><geometry><box size="0.05 0.05 0.6792"/></geometry></collision>
     <collision name="static_19"><origin xyz="-0.075 0.375 0.4945"/><geometry><box size="0.05 0.05 0.6792"/></geometry></collision>
-    <collision name="static_20"><origin xyz="0.0907 -0.375 0.4715"/><geometry><box size="0.2794 0.05 0.7253"/></geometry></collision>
+    <collision name="static_20"><origin xyz="0.0923 -0.375 0.4715"/><geometry><box size="0.2827 0.05 0.7253"/></geometry></collision>
     <collision name="static_21"><origin xyz="0.0723 0.375 0.4717"/><geometry><box size="0.244 0.05 0.7248"/></geometry></collision>
     <collision name="static_22"><origin xyz="1.425 0 -0.025"/><geometry><box size="2.45 0.7 0.05"/></geometry></collision>
-    <collision name="static_23"><origin xyz="0.2218 0.375 0.4895"/><geometry><box size="0.0437 0.05 0.6893"/></geometry></collision>
-    <collision name="static_24"><origin xyz="0.2586 -0.375 0.7678"/><geometry><box size="0.0171 0.05 0.1326"/></geometry></collision>
-    <collision name="static_25"><origin xyz="0.275 0.375 0.8225"/><geometry><box size="0.05 0.05 0.0233"/></geometry></collision>
+    <collision name="static_23"><origin xyz="0.2236 0.375 0.4907"/><geometry><box size="0.0472 0.05 0.6868"/></geometry></collision>
+    <collision name="static_24"><origin xyz="0.2582 -0.375 0.7675"/><geometry><box size="0.0164 0.05 0.1331"/></geometry></collision>
+    <collision name="static_25"><origin xyz="0.2582 0.375 0.8091"/><geometry><box size="0.0164 0.05 0.05"/></geometry></collision>
   </link>
-  <!-- part 0: door (revolute, range 0 to 81.1 deg) -->
+  <!-- part 0: door (revolute, range 0 to 83.4 deg) -->
   <link name="part_00_door">
-    <inertial><origin xyz="-0.002 -0.1906 -0.0028" rpy="1.4795 1.557 1.4985"/><mass value="1.0"/><inertia ixx="0.0122" iyy="0.0235" izz="0.0356" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="-0.002 -0.1906 -0.0028" rpy="1.4795 1.557 1.4985"/><geometry><box size="0.5301 0.3823 0.0273"/></geometry><material name="part0"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="-0.002 -0.1906 -0.0028" rpy="1.4795 1.557 1.4985"/><geometry><box size="0.5301 0.3823 0.0273"/></geometry></collision>
+    <inertial><origin xyz="0.0003 -0.1922 0.001" rpy="1.4698 1.5566 1.4859"/><mass value="1.0"/><inertia ixx="0.0123" iyy="0.0234" izz="0.0356" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.0003 -0.1922 0.001" rpy="1.4698 1.5566 1.4859"/><geometry><box size="0.5298 0.3833 0.0235"/></geometry><material name="part0"><color rgba="0.9 0.45 0.1 1"/></material></visual>
+    <collision><origin xyz="0.0003 -0.1922 0.001" rpy="1.4698 1.5566 1.4859"/><geometry><box size="0.5298 0.3833 0.0235"/></geometry></collision>
   </link>
-  <joint name="joint_0" type="revolute"><parent link="scene_static"/><child link="part_00_door"/><origin xyz="0.2754 0.3906 0.384"/><axis xyz="-0.0044 -0.0034 1.0"/><limit lower="0" upper="1.4156" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
-  <!-- part 1: door (revolute, range 0 to 90.3 deg) -->
+  <joint name="joint_0" type="revolute"><parent link="scene_static"/><child link="part_00_door"/><origin xyz="0.2745 0.3904 0.3805"/><axis xyz="-0.0023 -0.0022 1.0"/><limit lower="0" upper="1.4557" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
+  <!-- part 1: door (revolute, range 0 to 89.3 deg) -->
   <link name="part_01_door">
-    <inertial><origin xyz="0.0109 0.1933 0.0006" rpy="1.5233 1.5555 1.5176"/><mass value="1.0"/><inertia ixx="0.0115" iyy="0.023" izz="0.0345" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0.0109 0.1933 0.0006" rpy="1.5233 1.5555 1.5176"/><geometry><box size="0.5254 0.3715 0.01"/></geometry><material name="part1"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="0.0109 0.1933 0.0006" rpy="1.5233 1.5555 1.5176"/><geometry><box size="0.5254 0.3715 0.01"/></geometry></collision>
+    <inertial><origin xyz="0.0044 0.1958 -0.0029" rpy="-0.7723 1.5686 -0.7774"/><mass value="1.0"/><inertia ixx="0.0115" iyy="0.0237" izz="0.0351" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.0044 0.1958 -0.0029" rpy="-0.7723 1.5686 -0.7774"/><geometry><box size="0.5326 0.3709 0.0121"/></geometry><material name="part1"><color rgba="0.9 0.45 0.1 1"/></material></visual>
+    <collision><origin xyz="0.0044 0.1958 -0.0029" rpy="-0.7723 1.5686 -0.7774"/><geometry><box size="0.5326 0.3709 0.0121"/></geometry></collision>
   </link>
-  <joint name="joint_1" type="revolute"><parent link="scene_static"/><child link="part_01_door"/><origin xyz="0.2726 -0.3882 0.3782"/><axis xyz="0.0023 -0.0026 -1.0"/><limit lower="0" upper="1.5756" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
+  <joint name="joint_1" type="revolute"><parent link="scene_static"/><child link="part_01_door"/><origin xyz="0.2742 -0.3898 0.3824"/><axis xyz="0.0022 -0.0022 -1.0"/><limit lower="0" upper="1.5594" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
   <!-- part 2: drawer (prismatic, range 0 to 0.344 m) -->
   <link name="part_02_drawer">
-    <inertial><origin xyz="0.0055 0.0045 0.0009" rpy="-1.5818 0.0024 -1.57"/><mass value="1.0"/><inertia ixx="0.0021" iyy="0.0487" izz="0.0507" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0.0055 0.0045 0.0009" rpy="-1.5818 0.0024 -1.57"/><geometry><box size="0.7641 0.1554 0.0217"/></geometry><material name="part2"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="0.0055 0.0045 0.0037" rpy="-1.5818 0.0024 -1.57"/><geometry><box size="0.7641 0.1497 0.0217"/></geometry></collision>
+    <inertial><origin xyz="0.0056 -0.0108 -0.073" rpy="-1.5748 -0.0516 -1.5694"/><mass value="1.0"/><inertia ixx="0.0101" iyy="0.0495" izz="0.0595" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.0056 -0.0108 -0.073" rpy="-1.5748 -0.0516 -1.5694"/><geometry><box size="0.7705 0.347 0.0232"/></geometry><material name="part2"><color rgba="0.9 0.45 0.1 1"/></material></visual>
+    <collision><origin xyz="0.0121 -0.2019 -0.0631" rpy="-1.5748 -0.0516 -1.5694"/><geometry><box size="0.3879 0.347 0.0107"/></geometry></collision>
   </link>
-  <joint name="joint_2" type="prismatic"><parent link="scene_static"/><child link="part_02_drawer"/><origin xyz="0.2837 -0.0019 0.7211"/><axis xyz="1.0 -0.0028 -0.0081"/><limit lower="0" upper="0.3444" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
+  <joint name="joint_2" type="prismatic"><parent link="scene_static"/><child link="part_02_drawer"/><origin xyz="0.2837 0.0081 0.705"/><axis xyz="1.0 -0.001 0.0036"/><limit lower="0" upper="0.3443" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
 </robot>

@@ -35,9 +35,6 @@ class CollectConfig:
     ``refine_m`` and close the part with probability ``close_prob``.
     """
 
-    world: str = "apartment"
-    """Scene generator (:data:`houseditto.assets.showroom.WORLDS`): ``apartment`` (the plain
-    generator) or ``broad`` (showrooms and domain-randomised apartments)."""
     tries: int = 250
     """Interaction points tried per scene."""
     movable_fraction: float = 0.5
@@ -64,6 +61,9 @@ class CollectConfig:
     """How each scene is scanned (the training scan preset)."""
     observe: ObserveConfig = field(default_factory=ObserveConfig)
     """How each part is observed before and after a pull."""
+    world: str = "apartment"
+    """Scene generator (:data:`houseditto.assets.showroom.WORLDS`): ``apartment`` (the plain
+    generator) or ``broad`` (showrooms and domain-randomised apartments)."""
 
     def to_dict(self) -> dict:
         return asdict(self)

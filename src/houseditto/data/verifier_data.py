@@ -37,8 +37,6 @@ from houseditto.weights import packaged
 class VerifierDataConfig:
     """What the verifier's data is made of (saved in the folder's ``config.json``)."""
 
-    world: str = "apartment"
-    """Scene generator (:data:`houseditto.assets.showroom.WORLDS`)."""
     weights: str = packaged("affordance.pt")
     """The affordance weights whose hotspots are tried."""
     candidates: int = 300
@@ -57,6 +55,8 @@ class VerifierDataConfig:
     """How each scene is scanned: as ``houseditto run`` scans (the training scan preset)."""
     threads: int = 1
     """Torch threads per worker process."""
+    world: str = "apartment"
+    """Scene generator (:data:`houseditto.assets.showroom.WORLDS`)."""
 
 
 def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
