@@ -13,7 +13,7 @@ skips what is done, and ``--report-only`` rebuilds the table from those files al
 Numbers (pooled over scenes, 95% bootstrap interval over scenes, :mod:`houseditto.eval.bootstrap`):
 *recall* = true movable parts matched by a found part / true movable parts; *precision* = found parts
 that match a true part / found parts; *prismatic* / *revolute recall* the same per joint type; axis
-errors (deg) = mean over matched parts; *tries per part* = tried hotspots and coverage grasps /
+errors (deg) = mean and median over matched parts; *tries per part* = tried hotspots and coverage grasps /
 true movable parts; *scenes with a part* = scenes with ≥ 1 movable part where ≥ 1 was found.
 """
 
@@ -99,17 +99,20 @@ def _ratio(boot, records, num, den) -> str:
 
 def _mean_axis(records, jt) -> str:
     vals = [a for r in records for a in r["axis_deg"][jt]]
-    return f"{np.mean(vals):.2f} ({len(vals)})" if vals else "–"
+    return f"{np.mean(vals):.2f} / {np.median(vals):.2f} ({len(vals)})" if vals else "–"
 
 
 def report(out: Path, variants: list[str]) -> str:
     """The ablation table from ``out/scenes/*/*.json`` (markdown), also written as ``ablation.md/json``."""
     lines = ["| variant | scenes | true parts | recall | precision | prismatic recall | revolute recall | "
-             "axis err prismatic (deg, N) | axis err revolute (deg, N) | tries per part | scenes with a part |",
+             "axis err prismatic (deg: mean / median, N) | "
+             "axis err revolute (deg: mean / median, N) | tries per part | scenes with a part |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     table = {}
+    done = {v: {p.stem for p in (out / "scenes" / v).glob("*.json")} for v in variants}
+    common = set.intersection(*done.values()) if done else set()  # equal N: the scenes every variant ran
     for v in variants:
-        records = [json.loads(p.read_text()) for p in sorted((out / "scenes" / v).glob("*.json"))]
+        records = [json.loads((out / "scenes" / v / f"{name}.json").read_text()) for name in sorted(common)]
         if not records:
             continue
         boot = SceneBootstrap(len(records))
@@ -126,6 +129,9 @@ def report(out: Path, variants: list[str]) -> str:
         table[v] = dict(zip(["variant", "scenes", "true_parts", "recall", "precision", "prismatic_recall",
                              "revolute_recall", "axis_prismatic", "axis_revolute", "tries_per_part",
                              "scenes_with_a_part"], row))
+    left_out = sorted(set.union(*done.values()) - common) if done else []
+    if left_out:
+        lines.append(f"\nScenes not yet run by every variant, left out: {', '.join(left_out)}.")
     text = "\n".join(lines)
     atomic_write_text(out / "ablation.md", text + "\n")
     atomic_write_json(out / "ablation.json", {"commit": git_commit(), "table": table,
