@@ -23,11 +23,13 @@ import numpy as np
 from houseditto.errors import InputFileError
 from houseditto.io_utils import as_float32_array, atomic_write_bytes, checked_path, finite_points, read_file_bytes
 from houseditto.scan_io._common import RawCloud, colour_to_unit
+from houseditto.scan_io.axes import from_z_up, to_z_up
 from houseditto.scan_io.pcd import read_pcd_raw
 from houseditto.scan_io.ply import read_ply_raw
 from houseditto.types import PointCloud, ScenePointCloud
 
-__all__ = ["load_scan", "read_cloud_file", "read_pcd", "read_ply", "to_z_up", "write_ply"]
+__all__ = ["from_z_up", "load_levelled_scan", "load_scan", "read_cloud_file", "read_pcd", "read_ply", "to_z_up",
+           "write_ply"]
 
 CLOUD_SUFFIXES = (".ply", ".pcd", ".npz")
 
@@ -96,24 +98,6 @@ def write_ply(path: str | Path, xyz: np.ndarray, rgb: np.ndarray | None = None) 
     props = "".join(f"property {'float' if t == '<f4' else 'uchar'} {n}\n" for n, t in fields)
     header = f"ply\nformat binary_little_endian 1.0\nelement vertex {len(xyz)}\n{props}end_header\n"
     atomic_write_bytes(path, header.encode("ascii") + arr.tobytes())
-
-
-def to_z_up(xyz: np.ndarray, up: str) -> np.ndarray:
-    """(N, 3) points of a frame whose up axis is ``up`` ("z" or "y") in the z-up world frame."""
-    if up == "z":
-        return xyz
-    if up == "y":
-        return np.stack([xyz[:, 0], -xyz[:, 2], xyz[:, 1]], 1)
-    raise ValueError(f"up must be 'z' or 'y', got {up!r}")
-
-
-def from_z_up(xyz: np.ndarray, up: str) -> np.ndarray:
-    """The inverse of :func:`to_z_up`: z-up points back into a frame whose up axis is ``up``."""
-    if up == "z":
-        return xyz
-    if up == "y":
-        return np.stack([xyz[:, 0], xyz[:, 2], -xyz[:, 1]], 1)
-    raise ValueError(f"up must be 'z' or 'y', got {up!r}")
 
 
 def load_scan(path: str | Path, up: str = "z") -> ScenePointCloud:

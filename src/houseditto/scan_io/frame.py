@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from houseditto.scan_io.axes import from_z_up, to_z_up
+
 
 @dataclass(frozen=True)
 class LevelConfig:
@@ -65,22 +67,16 @@ class InputFrame:
 
     def to_input(self, xyz_world: np.ndarray) -> np.ndarray:
         """(N, 3) world points → the input's own frame and units."""
-        from houseditto.scan_io import from_z_up
-
         z_up = (np.asarray(xyz_world, np.float64) - np.asarray(self.translation)) @ self._r / self.scale
         return from_z_up(z_up, self.up)
 
     def direction_to_input(self, v: np.ndarray) -> np.ndarray:
         """(N, 3) world directions → unit directions in the input frame."""
-        from houseditto.scan_io import from_z_up
-
         d = from_z_up(np.atleast_2d(np.asarray(v, np.float64)) @ self._r, self.up)
         return d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def matrix(self) -> np.ndarray:
         """(4, 4) homogeneous input → world transform (up convention, units and levelling together)."""
-        from houseditto.scan_io import to_z_up
-
         m = np.eye(4)
         m[:3, :3] = self.scale * self._r @ to_z_up(np.eye(3), self.up).T
         m[:3, 3] = self.translation
