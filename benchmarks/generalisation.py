@@ -14,7 +14,9 @@ Numbers (pooled over scenes, 95% bootstrap interval over scenes, :mod:`houseditt
 *recall* = true movable parts matched by a found part / true movable parts; *precision* = found parts
 that match a true part / found parts; *prismatic* / *revolute recall* the same per joint type; axis
 errors (deg) = mean and median over matched parts; *tries per part* = tried hotspots and coverage grasps /
-true movable parts; *scenes with a part* = scenes with ≥ 1 movable part where ≥ 1 was found.
+true movable parts (both phases run to their budgets, so this counts the budget; each record also keeps
+``new_part_at_try``, the try count at which each new part was found); *scenes with a part* = scenes
+with ≥ 1 movable part where ≥ 1 was found.
 """
 
 from __future__ import annotations
@@ -85,7 +87,8 @@ def run_one(job: tuple[str, str, str]) -> str:
               "true_revolute": types.count("revolute"), "found_revolute": found_types.count("revolute"),
               "axis_deg": {jt: [r["axis_deg"] for r in rows if r["joint_type"] == jt]
                            for jt in ("prismatic", "revolute")},
-              "tried": st["hotspots_tried"], "coverage_tried": st["coverage_tried"],
+              "tried": st["hotspots_tried"], "new_part_at_try": st["new_part_at_try"],
+              "coverage_tried": st["coverage_tried"],
               "coverage_new_parts": st["coverage_new_parts"], "hotspots": st["hotspots"],
               "stop_reason": st["stop_reason"], "seconds": summary["stats"]["timings_s"]["total_s"]}
     atomic_write_json(out_file, record)
