@@ -43,6 +43,7 @@ def _variants() -> dict[str, SystemConfig]:
         "default": base,
         "no-adaptation": replace(base, explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
+        "coverage-map-order": replace(base, explore=replace(ex, coverage=replace(ex.coverage, verifier_prior=False))),
         "apartment-weights": replace(base, affordance_weights=packaged("affordance_apartments.pt"),
                                      verifier_weights=packaged("verifier_apartments.pt"),
                                      explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
@@ -57,7 +58,8 @@ def _variants() -> dict[str, SystemConfig]:
 
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
-``no-coverage``: without the coverage phase; ``no-colour-removal``: the map trained on the same broad
+``no-coverage``: without the coverage phase; ``coverage-map-order``: the coverage tiles in the
+map's order (not the verifier's); ``no-colour-removal``: the map trained on the same broad
 data without colour removal (``--colour-free-p 0``; the verifier as shipped); ``apartment-weights``:
 the previous release's map and verifier (trained on the plain apartments only, with colour), coverage
 on, no adaptation;
@@ -90,6 +92,8 @@ def run_one(job: tuple[str, str, str]) -> str:
               "tried": st["hotspots_tried"], "new_part_at_try": st["new_part_at_try"],
               "coverage_tried": st["coverage_tried"],
               "coverage_new_parts": st["coverage_new_parts"], "hotspots": st["hotspots"],
+              "hotspots_end": st["hotspots_end"], "coverage_new_part_at_try": st["coverage_new_part_at_try"],
+              "coverage_scores": st["coverage_scores"],
               "stop_reason": st["stop_reason"], "seconds": summary["stats"]["timings_s"]["total_s"]}
     atomic_write_json(out_file, record)
     return f"{variant} {record['scene']}: {record['found']}/{record['true_parts']} parts, {record['tried']} tries"

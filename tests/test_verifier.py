@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 from conftest import TINY, one_room_seeds
 from houseditto.errors import HousedittoError, InputFileError
 from houseditto.pipeline.hotspots import Hotspot
-from houseditto.pipeline.verifier import CropConfig, crop_hotspot, hotspot_frame, verifier_inputs
+from houseditto.pipeline.verifier import CropConfig, ScanWindows, crop_hotspot, hotspot_frame, verifier_inputs
 from houseditto.weights import packaged
 
 WEIGHTS = packaged("affordance.pt")
@@ -57,7 +57,7 @@ def test_verifier_inputs_fixed_size_and_normal_z():
     xyz, rgb = _wall_with_step()
     hs = [Hotspot(np.array([0.0, -0.3, 1.0]), np.array([1.0, 0.0, 0.0]), 0.9, 0),
           Hotspot(np.array([0.0, 0.5, 1.9]), np.array([0.6, 0.0, 0.8]), 0.8, 1)]
-    crops, nz = verifier_inputs(xyz, rgb, hs, np.array([[2.0, 0, 1.5]]), CropConfig(n_points=256))
+    crops, nz = verifier_inputs(ScanWindows(xyz, rgb, np.array([[2.0, 0, 1.5]]), CropConfig(n_points=256)), hs)
     assert crops.shape == (2, 256, 7) and crops.dtype == np.float32
     assert np.allclose(nz, [0.0, 0.8])
 

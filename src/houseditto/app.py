@@ -75,9 +75,9 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         write_affordance_viewer(scan, scores, hotspots, out / "hotspots.html", f"{scene.name}: hotspots")
         _stage(progress, f"{len(hotspots)} hotspots; interacting")
         t = time.perf_counter()
-        tiles = scene_tiles(scan, scores, cfg)
-        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles,
-                                      scene_ranker(scan, cfg, verifier))
+        ranker = scene_ranker(scan, cfg, verifier)
+        tiles = scene_tiles(scan, scores, cfg, verifier, ranker)
+        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles, ranker)
         timings["interaction_s"] = time.perf_counter() - t
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)

@@ -202,6 +202,13 @@ def _data(s, common) -> None:
     d.set_defaults(func=c.cmd_data_stats)
 
 
+def _bench(s, common) -> None:
+    s.add_argument("--scene", default=None, help="scene.json (default: the built-in demo apartment)")
+    s.add_argument("--out", default="results/speed", help="writes OUT/stages.md and OUT/stages.json "
+                   "(default results/speed)")
+    s.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+
+
 def _view(s, common) -> None:
     s.add_argument("cloud", help="a .npz written by `houseditto scan`")
     s.add_argument("--out", default=None, help="output .html (default: beside the cloud)")
@@ -221,6 +228,8 @@ VERBS = {
     "hotspots": ("affordance map + point NMS: where to poke a scan", _hotspots, c.cmd_hotspots),
     "run": ("scan, poke and model a scene: articulation.json, scene.urdf, viewer.html", _run, c.cmd_run),
     "eval": ("benchmark: the paper's Tables I and II on a split's scenes (resumable)", _eval, c.cmd_eval),
+    "bench": ("time every stage of `houseditto run` on a scene: a table of where the time goes", _bench,
+              c.cmd_bench),
     "data": ("dataset tools", _data, None),
     "view": ("write a self-contained HTML viewer of a cloud (.npz)", _view, c.cmd_view),
 }

@@ -30,6 +30,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from houseditto.errors import HousedittoError
 from houseditto.eval.executors import ExecutorConfig, run_jobs
 from houseditto.eval.provenance import RESULT_FORMAT, provenance
@@ -66,33 +68,36 @@ class BenchmarkConfig:
     top-N, the same for every method and independent of how far ours' loop went)."""
 
 
-def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> tuple[dict, list | None]:
+def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> tuple[dict, np.ndarray]:
     """An affordance model's hotspots on ``scan`` for each verifier in ``verifiers`` (name → model or
-    None), and the coverage tiles its map ranks (None with the coverage phase off)."""
+    None), and its map (N,)."""
     from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.system import load_affordance, scene_hotspots, scene_tiles
+    from houseditto.pipeline.system import load_affordance, scene_hotspots
 
     scores = predict_affordance(load_affordance(weights), scan, cfg.system.block)
-    return {name: scene_hotspots(scan, scores, cfg.system, v) for name, v in verifiers.items()}, \
-        scene_tiles(scan, scores, cfg.system)
+    return {name: scene_hotspots(scan, scores, cfg.system, v) for name, v in verifiers.items()}, scores
 
 
-def _run_loop(sim, hotspots, tiles, cfg: BenchmarkConfig, scan, q_scan, verifier) -> tuple[dict, list]:
-    """Ours' loop over ``hotspots`` (then the coverage ``tiles``) with a fresh estimator and the
-    test-time re-ranking by ``verifier``'s features (None: none): its counts, openings and part
-    matches, and the recorded episodes (tried hotspots that pulled)."""
+def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifier) -> tuple[dict, list]:
+    """Ours' loop over ``hotspots`` (then the coverage tiles of the map ``scores``) with a fresh
+    estimator, the tiles scored and the test-time re-ranking done by ``verifier`` (None: the map's
+    order, no re-ranking): its counts, openings and part matches, and the recorded episodes (tried
+    hotspots that pulled)."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
-    from houseditto.pipeline.system import load_estimator, scene_ranker
+    from houseditto.pipeline.system import load_estimator, scene_ranker, scene_tiles
 
     robot = RecordingRobot(sim)
+    ranker = scene_ranker(scan, cfg.system, verifier)
+    tiles = scene_tiles(scan, scores, cfg.system, verifier, ranker)
     parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)), cfg.system.explore,
-                                  tiles=tiles, ranker=scene_ranker(scan, cfg.system, verifier))
+                                  tiles=tiles, ranker=ranker)
     sim.reset()
     episodes = [e for e in robot.episodes if e["pulls"]]
     match = match_scene(parts, scan.xyz, scan.truth)
     return {"tried": log.tried, "hotspots": len(hotspots), "stop_reason": str(log.stop_reason),
             "coverage_tried": log.coverage_tried, "coverage_new_parts": log.coverage_parts,
+            "new_part_at_try": log.new_part_at, "coverage_new_part_at_try": log.coverage_new_part_at,
             **loop_openings(episodes, sim.world.joints, q_scan),
             "match": {k: v for k, v in match.items() if k != "matches"}}, episodes
 
@@ -141,19 +146,19 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
         verifier = load_verifier(s)
-        lists, tiles = _hotspots(scan, s.affordance_weights, cfg, {OURS: verifier})
+        lists, scores = _hotspots(scan, s.affordance_weights, cfg, {OURS: verifier})
         baseline_verifier = (HotspotVerifier.from_checkpoint(cfg.baseline_verifier_weights)
                              if cfg.baseline_verifier_weights and cfg.baselines else None)
-        baseline_tiles = None
+        baseline_scores = None
         if cfg.baselines:
-            baseline, baseline_tiles = _hotspots(scan, cfg.annotation_weights, cfg,
+            baseline, baseline_scores = _hotspots(scan, cfg.annotation_weights, cfg,
                                                  {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
             lists |= baseline
         loops = {}
-        loops[OURS], episodes = _run_loop(sim, lists[OURS], tiles, cfg, scan, q_scan, verifier)
+        loops[OURS], episodes = _run_loop(sim, lists[OURS], scores, cfg, scan, q_scan, verifier)
         precision = {k: hotspot_pulls(sim, v, s.explore, cfg.precision_top_n) for k, v in lists.items()}
         for name, v in ((ANNOTATION, None), (ANNOTATION_VERIFIED, baseline_verifier)) if cfg.baselines else ():
-            loops[name], _ = _run_loop(sim, lists[name], baseline_tiles, cfg, scan, q_scan, v)
+            loops[name], _ = _run_loop(sim, lists[name], baseline_scores, cfg, scan, q_scan, v)
         rows = _table2(episodes, joints, cfg)
     return {"format_version": RESULT_FORMAT, "scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],

@@ -41,23 +41,37 @@ def gather(points: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
     return out.reshape(*idx.shape, points.shape[-1])
 
 
+def square_distances(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """(B, M, N) squared distances between ``a`` (B, M, 3) and ``b`` (B, N, 3): |a|² − 2 a·b + |b|² in
+    one batched matrix product (no square root, as ``cdist`` would take and ``pow`` undo)."""
+    d = torch.baddbmm((a * a).sum(-1, keepdim=True), a, b.transpose(1, 2), alpha=-2.0)
+    return d.add_((b * b).sum(-1)[:, None, :]).clamp_min_(0.0)
+
+
+def nearest(k: int, xyz: torch.Tensor, centres: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The ``k`` nearest points of ``xyz`` (B, N, 3) to each centre (B, M, 3), nearest first: squared
+    distances and indices, each (B, M, k)."""
+    return torch.topk(square_distances(centres, xyz), min(k, xyz.shape[1]), dim=-1, largest=False)
+
+
+def ball_from_nearest(radius: float, k: int, d2: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """(B, M, k) ball-query indices from the nearest neighbours (:func:`nearest`, at least ``k``): the
+    first ``k``, those outside ``radius`` replaced by the nearest one."""
+    d2, idx = d2[..., :k], idx[..., :k]
+    return torch.where(d2 > radius * radius, idx[..., :1].expand_as(idx), idx)
+
+
 def ball_query(radius: float, k: int, xyz: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
     """(B, M, k) indices of the ``k`` nearest points of ``xyz`` (B, N, 3) within ``radius`` of each
     centre (B, M, 3); slots with no further neighbour repeat the nearest one (always in the ball when
     the centre is one of the points)."""
-    d2 = torch.cdist(centres, xyz).pow(2)  # (B, M, N)
-    k = min(k, xyz.shape[1])
-    dist, idx = torch.topk(d2, k, dim=-1, largest=False)
-    outside = dist > radius * radius
-    return torch.where(outside, idx[..., :1].expand_as(idx), idx)
+    return ball_from_nearest(radius, k, *nearest(k, xyz, centres))
 
 
 def three_nn_interpolate(xyz_dst: torch.Tensor, xyz_src: torch.Tensor, feats_src: torch.Tensor) -> torch.Tensor:
     """Features at ``xyz_dst`` (B, N, 3) by inverse-distance weighting of the 3 nearest of
     ``xyz_src`` (B, M, 3) carrying ``feats_src`` (B, M, C) → (B, N, C)."""
-    k = min(3, xyz_src.shape[1])
-    d2 = torch.cdist(xyz_dst, xyz_src).pow(2)
-    dist, idx = torch.topk(d2, k, dim=-1, largest=False)
+    dist, idx = nearest(3, xyz_src, xyz_dst)
     w = 1.0 / (dist + 1e-8)
     w = w / w.sum(-1, keepdim=True)
     return (gather(feats_src, idx) * w[..., None]).sum(-2)
@@ -93,9 +107,10 @@ class SetAbstractionMSG(nn.Module):
 
     def forward(self, xyz: torch.Tensor, feats: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
         centres = gather(xyz, farthest_point_sample(xyz, self.m))
+        d2, near = nearest(max(self.ks), xyz, centres)  # one search serves every scale
         outs = []
         for radius, k, net in zip(self.radii, self.ks, self.mlps):
-            idx = ball_query(radius, k, xyz, centres)
+            idx = ball_from_nearest(radius, k, d2, near)
             local = (gather(xyz, idx) - centres[:, :, None, :]) / radius  # (B, M, k, 3)
             if feats is not None:
                 local = torch.cat([local, gather(feats, idx)], -1)

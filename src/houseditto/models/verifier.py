@@ -84,7 +84,11 @@ class HotspotVerifier(nn.Module):
 
     def forward(self, crops: torch.Tensor, normal_z: torch.Tensor) -> torch.Tensor:
         """(B, P, 7), (B,) → (B,) logits."""
-        return self.head(self.embed(crops, normal_z)).squeeze(-1)
+        return self.classify(self.embed(crops, normal_z))
+
+    def classify(self, features: torch.Tensor) -> torch.Tensor:
+        """(B, D) features (:meth:`embed`) → (B,) logits."""
+        return self.head(features).squeeze(-1)
 
     def embed(self, crops: torch.Tensor, normal_z: torch.Tensor) -> torch.Tensor:
         """(B, P, 7), (B,) → (B, D) the head's input: the window's global feature, the hotspot's own

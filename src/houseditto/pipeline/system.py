@@ -117,13 +117,12 @@ def scene_ranker(scan, cfg: SystemConfig, verifier=None):
     candidates compared by the ``verifier``'s features of their scan windows; without a verifier, or
     with ``explore.adapt.enabled`` off, a ranker that keeps every order."""
     from houseditto.pipeline.loop.adaptation import OutcomeRanker
-    from houseditto.pipeline.verifier import hotspot_embeddings
+    from houseditto.pipeline.verifier import verifier_features, verifier_windows
 
     if verifier is None or not cfg.explore.adapt.enabled:
         return OutcomeRanker(None, cfg.explore.adapt)
-    eyes = np.asarray(scan.meta["viewpoints"])
-    return OutcomeRanker(lambda hs: hotspot_embeddings(verifier, scan.xyz, scan.rgb, hs, eyes, cfg.verify),
-                         cfg.explore.adapt)
+    windows = verifier_windows(verifier, scan.xyz, scan.rgb, np.asarray(scan.meta["viewpoints"]), cfg.verify)
+    return OutcomeRanker(lambda hs: verifier_features(verifier, windows, hs, cfg.verify)[1], cfg.explore.adapt)
 
 
 def static_points(scan, parts, margin_m: float) -> np.ndarray:
@@ -133,11 +132,23 @@ def static_points(scan, parts, margin_m: float) -> np.ndarray:
     return ~near_segments(scan.xyz, parts, margin_m)
 
 
-def scene_tiles(scan, scores: np.ndarray, cfg: SystemConfig) -> list | None:
+def scene_tiles(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None, ranker=None) -> list | None:
     """The coverage phase's tiles of ``scan`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`),
-    or None when the coverage phase is off."""
-    from houseditto.pipeline.loop.coverage import coverage_tiles
+    or None when the coverage phase is off. With a ``verifier`` (and ``coverage.verifier_prior``) every
+    grasp carries the verifier's score and the tiles follow it; its features go to ``ranker``."""
+    from houseditto.pipeline.loop.coverage import coverage_tiles, with_grasp_scores
+    from houseditto.pipeline.verifier import verifier_features, verifier_windows
 
-    if not cfg.explore.coverage.enabled:
+    cover = cfg.explore.coverage
+    if not cover.enabled:
         return None
-    return coverage_tiles(scan.xyz, scores, np.asarray(scan.meta["viewpoints"]), cfg.explore.coverage)
+    eyes = np.asarray(scan.meta["viewpoints"])
+    tiles = coverage_tiles(scan.xyz, scores, eyes, cover)
+    if verifier is None or not cover.verifier_prior or not tiles:
+        return tiles
+    grasps = [g for t in tiles for g in t.grasps]
+    probs, feats = verifier_features(verifier, verifier_windows(verifier, scan.xyz, scan.rgb, eyes, cfg.verify),
+                                     grasps, cfg.verify)
+    if ranker is not None:
+        ranker.remember(grasps, feats)
+    return with_grasp_scores(tiles, probs, cover)

@@ -105,55 +105,70 @@ def sample_crop(crop: np.ndarray, n_points: int, rng: np.random.Generator) -> np
     return crop[rng.choice(len(crop), n_points, replace=len(crop) < n_points)]
 
 
+class ScanWindows:
+    """A scan thinned to the verifier's voxel (``cfg.voxel_m``) once, with its KD-tree: every window
+    (:func:`crop_hotspot`) of a scene is cut from it, at training and at run time alike."""
+
+    def __init__(self, xyz: np.ndarray, rgb: np.ndarray, eyes: np.ndarray, cfg: CropConfig):
+        from scipy.spatial import cKDTree
+
+        from houseditto.sim.camera import voxel_downsample
+        from houseditto.types import PointCloud
+
+        self.cfg, self.eyes = cfg.for_model(), eyes
+        vox = voxel_downsample(PointCloud(xyz, rgb), self.cfg.voxel_m)
+        self.xyz, self.rgb, self.tree = vox.xyz, vox.rgb, cKDTree(vox.xyz)
+
+    def __call__(self, hotspots) -> list:
+        """Every point of each hotspot's window."""
+        return [crop_hotspot(self.tree, self.xyz, self.rgb, h.point, h.normal, self.eyes, self.cfg) for h in hotspots]
+
+
 def hotspot_windows(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig) -> list:
     """Every point of each hotspot's window (:func:`crop_hotspot`), the scan first thinned to
-    ``cfg.voxel_m``: what the verifier sees, at training and at run time alike."""
-    from scipy.spatial import cKDTree
-
-    from houseditto.sim.camera import voxel_downsample
-    from houseditto.types import PointCloud
-
-    cfg = cfg.for_model()
-    vox = voxel_downsample(PointCloud(xyz, rgb), cfg.voxel_m)
-    tree = cKDTree(vox.xyz)
-    return [crop_hotspot(tree, vox.xyz, vox.rgb, h.point, h.normal, eyes, cfg) for h in hotspots]
+    ``cfg.voxel_m`` (:class:`ScanWindows`)."""
+    return ScanWindows(xyz, rgb, eyes, cfg)(hotspots)
 
 
-def verifier_inputs(xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray, cfg: CropConfig,
-                    seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def verifier_inputs(windows: ScanWindows, hotspots, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Network inputs for ``hotspots``: crops (H, n_points, 7) and the normals' z in the frame (H,)."""
-    cfg = cfg.for_model()
+    n_points = windows.cfg.n_points
     rng = np.random.default_rng(seed)
-    crops = [sample_crop(c, cfg.n_points, rng) for c in hotspot_windows(xyz, rgb, hotspots, eyes, cfg)]
-    crops = np.stack(crops) if crops else np.zeros((0, cfg.n_points, CROP_CHANNELS), np.float32)
+    crops = [sample_crop(c, n_points, rng) for c in windows(hotspots)]
+    crops = np.stack(crops) if crops else np.zeros((0, n_points, CROP_CHANNELS), np.float32)
     return crops, np.array([h.normal[2] for h in hotspots], np.float32)
 
 
-def _batched(model, fn, xyz, rgb, hotspots, eyes, cfg: VerifyConfig) -> list:
+def verifier_windows(model, xyz: np.ndarray, rgb: np.ndarray, eyes: np.ndarray,
+                     cfg: VerifyConfig = VerifyConfig()) -> ScanWindows:
+    """The windows ``model`` sees of a scan (its training voxel and point count unless ``cfg`` sets them)."""
+    return ScanWindows(xyz, rgb, eyes, cfg.crop.for_model(model))
+
+
+def verifier_features(model, windows: ScanWindows, hotspots, cfg: VerifyConfig = VerifyConfig()
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """One pass of the verifier over ``hotspots``' windows: (H,) probability that pulling there moves
+    a part, and (H, D) the features it decided on (:meth:`HotspotVerifier.embed`, what the test-time
+    adaptation compares hotspots by)."""
     import torch
 
-    crops, nz = verifier_inputs(xyz, rgb, hotspots, eyes, cfg.crop.for_model(model), cfg.seed)
+    crops, nz = verifier_inputs(windows, hotspots, cfg.seed)
     model.eval()
-    with torch.no_grad():
-        return [fn(torch.from_numpy(crops[i:i + cfg.batch_size]), torch.from_numpy(nz[i:i + cfg.batch_size])).numpy()
-                for i in range(0, len(crops), cfg.batch_size)]
+    feats = []
+    with torch.inference_mode():
+        for i in range(0, len(crops), cfg.batch_size):
+            feats.append(model.embed(torch.from_numpy(crops[i:i + cfg.batch_size]),
+                                     torch.from_numpy(nz[i:i + cfg.batch_size])))
+        feats = torch.cat(feats) if feats else torch.zeros((0, 1))
+        probs = torch.sigmoid(model.classify(feats)) if len(feats) else torch.zeros(0)
+    return probs.numpy().astype(np.float32), feats.numpy().astype(np.float32)
 
 
 def verify_scores(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray,
                   cfg: VerifyConfig = VerifyConfig()) -> np.ndarray:
     """(H,) probability, per hotspot, that pulling there moves a part (the verifier's second look);
     the window's unset fields are the model's (:meth:`CropConfig.for_model`)."""
-    import torch
-
-    out = _batched(model, lambda c, n: torch.sigmoid(model(c, n)), xyz, rgb, hotspots, eyes, cfg)
-    return np.concatenate(out) if out else np.zeros(0, np.float32)
-
-
-def hotspot_embeddings(model, xyz: np.ndarray, rgb: np.ndarray, hotspots, eyes: np.ndarray,
-                       cfg: VerifyConfig = VerifyConfig()) -> np.ndarray:
-    """(H, D) the verifier's features of each hotspot's window (:meth:`HotspotVerifier.embed`)."""
-    out = _batched(model, model.embed, xyz, rgb, hotspots, eyes, cfg)
-    return np.concatenate(out).astype(np.float32) if out else np.zeros((0, 1), np.float32)
+    return verifier_features(model, verifier_windows(model, xyz, rgb, eyes, cfg), hotspots, cfg)[0]
 
 
 def verified_hotspots(model, xyz: np.ndarray, rgb: np.ndarray, candidates, eyes: np.ndarray,

@@ -71,6 +71,15 @@ class OutcomeRanker:
             self.features.update({_key(h): v for h, v in zip(missing, f)})
         return np.array([self.features[_key(h)] for h in hotspots]).reshape(len(hotspots), -1)
 
+    def remember(self, hotspots: list[Hotspot], features: np.ndarray) -> None:
+        """Keep ``features`` (H, D) of ``hotspots`` computed elsewhere (the verifier's own pass), so
+        that they are not embedded again."""
+        if self.embed is None or not len(hotspots):
+            return
+        f = np.asarray(features, np.float64)
+        f /= np.maximum(np.linalg.norm(f, axis=1, keepdims=True), 1e-12)
+        self.features.update({_key(h): v for h, v in zip(hotspots, f)})
+
     def observe(self, h: Hotspot, moved: bool) -> None:
         """Record the outcome of trying ``h``."""
         if self.embed is None or not self.cfg.enabled:

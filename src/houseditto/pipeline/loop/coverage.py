@@ -8,9 +8,13 @@ region of a front's size (``min_area_m2`` to ``max_area_m2``; not at floor level
 of at most ``tile_m`` across (a row of coplanar doors is one region, a tile per door or so). Each tile
 offers four grasps: its best-scored point, then points ``edge_inset_m`` inside its right, top and left
 edges (handles sit near the edge opposite a hinge, and a drawer or lid is pulled by its top or front
-edge; a tile may hold a door and the drawer above it). Tiles are tried in passes, best map score first
-(fronts before upward-facing tops on a tie): every tile's first grasp, then every tile's next, up to
-``tries_per_tile`` each; a grasp on a found part, or close to a failed try facing its way, is skipped.
+edge; a tile may hold a door and the drawer above it). With a verifier, every grasp is scored by it
+(``verifier_prior``: its second look generalises to unseen scenes better than the map's) and a tile's
+grasps go best first. Tiles are tried in passes, best score first (fronts before upward-facing tops on
+a tie; the test-time re-ranking reorders them as outcomes come): every tile's first grasp, then every
+tile's next, up to ``tries_per_tile`` each; a grasp on a found part, or close to a failed try facing
+its way, is skipped. The phase ends when every tile is tried, after ``max_tries``, after
+``patience`` tries in a row found no new part, or when the next grasp scores below ``min_score``.
 """
 
 from __future__ import annotations
@@ -58,6 +62,13 @@ class CoverageConfig:
     then every tile's second, ..."""
     max_tries: int = 150
     """The coverage phase stops after this many tries in all (≈ 3 minutes of a 2-core machine)."""
+    patience: int = 0
+    """The coverage phase stops after this many of its tries in a row found no new part (0: never)."""
+    min_score: float = 0.0
+    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never)."""
+    verifier_prior: bool = True
+    """With a verifier, every grasp is scored by it (the probability that pulling there moves a part)
+    and the tiles go in order of their best grasp; off, or without one, the map's score."""
     skip_failure_m: float = 0.08
     """A grasp this close to a failed try facing its way is skipped (the same place, pulled again)."""
     up_cos: float = 0.7
@@ -129,7 +140,26 @@ def region_tiles(xyz: np.ndarray, normals: np.ndarray, scores: np.ndarray, cfg: 
             inside = idx[cell[:, 0] * cuts[1] + cell[:, 1] == key]
             if len(inside) >= cfg.min_tile_points:
                 tiles.append(_tile(xyz, normals, scores, inside, across, up, cfg))
+    return _ordered(tiles, cfg)
+
+
+def _ordered(tiles: list[Tile], cfg: CoverageConfig) -> list[Tile]:
+    """Best score first; fronts before upward-facing tops on a tie."""
     return sorted(tiles, key=lambda t: (-t.score, abs(t.grasps[0].normal[2]) > cfg.up_cos))
+
+
+def with_grasp_scores(tiles: list[Tile], scores: np.ndarray, cfg: CoverageConfig) -> list[Tile]:
+    """``tiles`` whose grasps carry ``scores`` (one per grasp, in the tiles' order, e.g. the verifier's),
+    each tile's grasps best first and the tiles in order of their best."""
+    from dataclasses import replace
+
+    out, at = [], 0
+    for t in tiles:
+        s = np.asarray(scores[at:at + len(t.grasps)], np.float64)
+        at += len(t.grasps)
+        grasps = tuple(replace(t.grasps[i], score=float(s[i])) for i in np.argsort(-s, kind="stable"))
+        out.append(Tile(grasps, t.centre, float(s.max())))
+    return _ordered(out, cfg)
 
 
 def _tile(xyz, normals, scores, idx, across, up, cfg: CoverageConfig) -> Tile:

@@ -32,6 +32,9 @@ from houseditto.pipeline.loop.trial import TrialStatus, try_hotspot
 from houseditto.pipeline.scene_model import DiscoveredPart
 from houseditto.robot import Robot
 
+SCORE_DECIMALS = 4
+"""Decimals the log keeps of each coverage grasp's score."""
+
 
 class StopReason(StrEnum):
     EXHAUSTED = "every hotspot handled"
@@ -39,6 +42,8 @@ class StopReason(StrEnum):
     PATIENCE = "patience: no new part in a row of tries"
     COVERED = "every planar region tried or covered by a found part"
     COVERAGE_BUDGET = "coverage.max_tries reached"
+    COVERAGE_PATIENCE = "coverage.patience: no new part in a row of coverage tries"
+    COVERAGE_SCORE = "coverage.min_score: the next grasp scores below it"
     NO_COVERAGE = "coverage off"
 
 
@@ -61,6 +66,10 @@ class ExploreLog:
     coverage_tiles: int = 0
     coverage_tried: int = 0
     coverage_parts: int = 0
+    coverage_new_part_at: list = field(default_factory=list)
+    """The coverage try count at each part the coverage phase found."""
+    coverage_scores: list = field(default_factory=list)
+    """The (adapted) score of each coverage grasp when it was tried."""
 
     @property
     def precision(self) -> float:
@@ -74,7 +83,9 @@ class ExploreLog:
                 "merged_into_found_part": self.merged, "pulls": self.pulls,
                 "new_part_at_try": self.new_part_at, "hotspots_end": str(self.hotspots_end),
                 "stop_reason": str(self.stop_reason), "coverage_tiles": self.coverage_tiles,
-                "coverage_tried": self.coverage_tried, "coverage_new_parts": self.coverage_parts}
+                "coverage_tried": self.coverage_tried, "coverage_new_parts": self.coverage_parts,
+                "coverage_new_part_at_try": self.coverage_new_part_at,
+                "coverage_scores": [round(float(v), SCORE_DECIMALS) for v in self.coverage_scores]}
 
 
 def _stop(log: ExploreLog, cfg: ExploreConfig) -> StopReason | None:
@@ -152,24 +163,34 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreL
            attempt, ranker: OutcomeRanker, progress: bool) -> StopReason:
     """The coverage phase, in passes: every tile gets its next grasp that no found part covers (its
     best first), up to ``tries_per_tile`` grasps each; within a pass the tiles go in the ranker's
-    order of their next grasps (the given order until it is active)."""
+    order of their next grasps (their own scores until it is active)."""
     from tqdm import tqdm
 
+    cover = cfg.coverage
     given = np.zeros(len(tiles), int)
-    for _ in tqdm(range(cfg.coverage.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
+    for _ in tqdm(range(cover.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
         todo = [k for k in range(len(tiles)) if given[k] < len(tiles[k].grasps)]
         while todo:
-            nxt = ranker.scores([tiles[k].grasps[given[k]] for k in todo]) if ranker.active else None
-            k = todo.pop(int(np.argmax(nxt)) if nxt is not None else 0)
+            nxt = ranker.scores([tiles[k].grasps[given[k]] for k in todo])
+            k = todo.pop(int(np.argmax(nxt)))
             for g in tiles[k].grasps[given[k]:]:
                 given[k] += 1
-                if book.covers(g.point) or queue.near_failure(g, cfg.coverage.skip_failure_m):
+                if book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m):
                     continue
                 if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
                     return StopReason.BUDGET
-                if log.coverage_tried >= cfg.coverage.max_tries:
+                if log.coverage_tried >= cover.max_tries:
                     return StopReason.COVERAGE_BUDGET
+                last = log.coverage_new_part_at[-1] if log.coverage_new_part_at else 0
+                if cover.patience and log.coverage_tried - last >= cover.patience:
+                    return StopReason.COVERAGE_PATIENCE
+                score = float(ranker.scores([g])[0])
+                if score < cover.min_score:
+                    return StopReason.COVERAGE_SCORE
                 log.coverage_tried += 1
-                log.coverage_parts += attempt(g)
+                log.coverage_scores.append(score)
+                if attempt(g):
+                    log.coverage_parts += 1
+                    log.coverage_new_part_at.append(log.coverage_tried)
                 break
     return StopReason.COVERED
