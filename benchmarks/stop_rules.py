@@ -80,13 +80,15 @@ def main(argv=None) -> int:
     for folder in map(Path, args.runs):
         records = load(folder)
         name = folder.parent.parent.name if folder.parent.name == "scenes" else folder.name
-        rows = [replay(records, p, 0.0) for p in PATIENCES] + [replay(records, 0, s) for s in MIN_SCORES[1:]]
+        rows = [replay(records, p, s) for p in PATIENCES for s in MIN_SCORES]
         table[name] = {"runs": str(folder), "rows": rows}
-        lines += [f"### {name} ({len(records)} scenes, {rows[0]['true_parts']} true parts)", "",
-                  "| patience | min score | parts kept / filed | recall (est.) | tries per part |",
-                  "|---|---|---|---|---|"]
-        lines += [f"| {r['patience'] or '–'} | {r['min_score'] or '–'} | {r['parts_kept']} / {r['parts_filed']} | "
-                  f"{r['recall']:.3f} | {r['tries_per_part']:.2f} |" for r in rows]
+        cell = {(r["patience"], r["min_score"]): r for r in rows}
+        lines += [f"### {name} ({len(records)} scenes, {rows[0]['true_parts']} true parts): recall (est.) / "
+                  "tries per part", "",
+                  "| patience \\ min score | " + " | ".join(f"{s:g}" if s else "–" for s in MIN_SCORES) + " |",
+                  "|---|" + "---|" * len(MIN_SCORES)]
+        lines += [f"| {p or '–'} | " + " | ".join(f"{cell[p, s]['recall']:.3f} / {cell[p, s]['tries_per_part']:.2f}"
+                                               for s in MIN_SCORES) + " |" for p in PATIENCES]
         lines.append("")
     text = "\n".join(lines)
     atomic_write_text(out / "stop_rules.md", text)
@@ -105,7 +107,7 @@ def _plot(table: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, t in table.items():
         pat = [r for r in t["rows"] if r["min_score"] == 0.0]
-        thr = [r for r in t["rows"] if r["patience"] == 0]
+        thr = [r for r in t["rows"] if r["patience"] == 0]  # the two rules alone (the table has every pair)
         line, = ax.plot([r["tries_per_part"] for r in pat], [r["recall"] for r in pat], "o-", label=f"{name}: patience")
         ax.plot([r["tries_per_part"] for r in thr], [r["recall"] for r in thr], "s--", color=line.get_color(),
                 label=f"{name}: min score")

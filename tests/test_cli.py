@@ -37,6 +37,14 @@ def test_scene_scan_view_round_trip(tmp_path, capsys):
     assert main(["--quiet", "view", str(scan)]) == 0
     page = (tmp_path / "scan.html").read_text()
     assert "nightstand_0/drawer_1_joint" in page and "https://" not in page
+    from houseditto.scan_io import write_ply
+
+    write_ply(tmp_path / "scan.ply", cloud.xyz, cloud.rgb)  # a user's PLY: the cloud alone, no truth
+    assert main(["--quiet", "view", str(tmp_path / "scan.ply")]) == 0
+    assert f"{len(cloud):,}" in (tmp_path / "scan.html").read_text()
+    (tmp_path / "scan.txt").write_text("1 2 3\n")
+    assert main(["--quiet", "view", str(tmp_path / "scan.txt")]) == 2
+    assert "scan.txt" in capsys.readouterr().err
 
 
 def test_apartment_scene_from_a_split(tmp_path):

@@ -83,3 +83,30 @@ def test_sideways_pulls_do_not_open_a_closed_door_and_the_next_direction_is_trie
     assert sideways.status == TrialStatus.NOTHING_MOVED and sideways.pulls == 2
     then_back = try_hotspot(ScriptedRobot(), _hotspot(0.3, 0.5), replace(CFG, directions=("left", "backward")))
     assert then_back.status == TrialStatus.MOVED and then_back.pulls == 2
+
+
+def _tiles(score_wall: float, score_door: float):
+    """Coverage tiles of the scripted scene: four wall tiles (nothing moves), then the door's."""
+    from houseditto.pipeline.loop.coverage import Tile
+
+    wall = [Tile((_hotspot(-0.5 + 0.3 * k, 1.0, score_wall, x=0.0),), np.array([0.0, -0.5 + 0.3 * k, 1.0]),
+                 score_wall) for k in range(4)]
+    door = Tile((_hotspot(0.3, 0.5, score_door),), np.array([0.02, 0.2, 0.5]), score_door)
+    return [*wall, door]
+
+
+def test_coverage_stop_rules_end_the_phase_and_say_why():
+    from houseditto.pipeline.loop.coverage import CoverageConfig
+
+    base = replace(CFG, spread_cell_m=0.0)
+    cover = CoverageConfig(skip_failure_m=0.0)
+    parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(), replace(base, coverage=cover),
+                                  tiles=_tiles(0.4, 0.3))
+    assert len(parts) == 1 and log.coverage_tried == 5 and log.coverage_new_part_at == [5]
+    assert log.coverage_scores == [0.4] * 4 + [0.3] and log.stop_reason == StopReason.COVERED
+    _, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),
+                              replace(base, coverage=replace(cover, patience=3)), tiles=_tiles(0.4, 0.3))
+    assert log.coverage_tried == 3 and log.stop_reason == StopReason.COVERAGE_PATIENCE
+    parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),
+                                  replace(base, coverage=replace(cover, min_score=0.35)), tiles=_tiles(0.4, 0.3))
+    assert not parts and log.coverage_tried == 4 and log.stop_reason == StopReason.COVERAGE_SCORE

@@ -189,3 +189,14 @@ def test_cli_run_needs_both_scan_and_interactions(tmp_path):
                         "--out", str(tmp_path)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "go together" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_view_of_an_output_folder_names_parts_and_shows_degrees(cabinet_run, tmp_path):
+    from houseditto.cli import main
+
+    out, _, _ = cabinet_run
+    page_path = tmp_path / "twin.html"
+    assert main(["--quiet", "view", str(out), "--out", str(page_path)]) == 0
+    page = page_path.read_text()
+    assert "door 0" in page or "door 1" in page or "door 2" in page
+    assert "°)" in page and "drawer" in page and "https://" not in page

@@ -79,12 +79,25 @@ def cmd_scan(args) -> int:
 
 
 def cmd_view(args) -> int:
+    from houseditto.errors import InputFileError
+    from houseditto.pipeline.scene_model import SceneModel
+    from houseditto.scan_io import read_cloud_file
     from houseditto.types import PointCloud
-    from houseditto.viz.scene_views import write_cloud_viewer
+    from houseditto.viz.scene_views import write_cloud_viewer, write_twin_viewer
 
-    cloud = PointCloud.load(args.cloud)
-    out = Path(args.out) if args.out else Path(args.cloud).with_suffix(".html")
-    write_cloud_viewer(cloud, out, Path(args.cloud).name)
+    src = Path(args.cloud)
+    if src.is_dir():  # an output folder of `houseditto run`
+        out = Path(args.out) if args.out else src / "viewer.html"
+        write_twin_viewer(SceneModel.load(src), out, f"{src.name}: discovered articulation")
+    else:
+        if src.suffix.lower() == ".npz":
+            cloud = PointCloud.load(src)
+        elif src.suffix.lower() in (".ply", ".pcd"):
+            cloud = read_cloud_file(src, args.up)
+        else:
+            raise InputFileError(src, "not a cloud (.npz, .ply, .pcd) or an output folder of `houseditto run`")
+        out = Path(args.out) if args.out else src.with_suffix(".html")
+        write_cloud_viewer(cloud, out, src.name)
     say(args, f"wrote {out}")
     return 0
 

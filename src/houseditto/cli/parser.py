@@ -210,8 +210,11 @@ def _bench(s, common) -> None:
 
 
 def _view(s, common) -> None:
-    s.add_argument("cloud", help="a .npz written by `houseditto scan`")
-    s.add_argument("--out", default=None, help="output .html (default: beside the cloud)")
+    s.add_argument("cloud", help="a cloud (.npz written by `houseditto scan`, .ply, .pcd) or an output folder "
+                                 "of `houseditto run`")
+    s.add_argument("--up", choices=["z", "y"], default="z",
+                   help="up axis of a .ply / .pcd (default z)")
+    s.add_argument("--out", default=None, help="output .html (default: beside the cloud; a folder's viewer.html)")
 
 
 VERBS = {
@@ -231,7 +234,8 @@ VERBS = {
     "bench": ("time every stage of `houseditto run` on a scene: a table of where the time goes", _bench,
               c.cmd_bench),
     "data": ("dataset tools", _data, None),
-    "view": ("write a self-contained HTML viewer of a cloud (.npz)", _view, c.cmd_view),
+    "view": ("write a self-contained HTML viewer of a cloud (.npz, .ply, .pcd) or a run's output folder", _view,
+             c.cmd_view),
 }
 """verb → (help, the function that adds its arguments, its command)."""
 

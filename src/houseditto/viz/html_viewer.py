@@ -70,6 +70,14 @@ class LayerJoint:
                 "value": float(self.value)}
 
 
+def _shown_range(j: LayerJoint) -> str:
+    """A joint's range as people read it: degrees for a revolute joint, centimetres for a prismatic one
+    (the slider itself runs in radians or metres, the joint's own units)."""
+    if j.joint_type == "revolute":
+        return f"{np.rad2deg(j.lower):.0f}–{np.rad2deg(j.upper):.0f}°"
+    return f"{100 * j.lower:.0f}–{100 * j.upper:.0f} cm"
+
+
 @dataclass
 class CloudLayer:
     """One named, toggleable point set: ``xyz`` (N, 3) metres, world frame z-up; ``rgb`` (N, 3) in [0, 1];
@@ -256,10 +264,11 @@ def render_viewer_html(
         j = layer.joint
         if j is None:
             continue
-        unit = "rad" if j.joint_type == "revolute" else "m"
-        rows.append(f'<label>{esc(j.name)} ({esc(j.joint_type)}, {j.lower:.2f}–{j.upper:.2f} {unit}) '
+        span = _shown_range(j)
+        rows.append(f'<label>{esc(j.name)} ({esc(j.joint_type)}, {span}) '
                     f'<input type="range" data-joint="{i}" min="{j.lower:.6g}" max="{j.upper:.6g}" '
-                    f'step="{max((j.upper - j.lower) / 100.0, 1e-5):.6g}" value="{j.value:.6g}"></label>')
+                    f'step="{max((j.upper - j.lower) / 100.0, 1e-5):.6g}" value="{j.value:.6g}"> '
+                    f'<span data-joint-shown="{i}"></span></label>')
     if any(layer.joint is not None for layer in layers):
         rows.append('<div><button id="hd-animate" type="button">animate joints</button></div>')
     rows.append('<div>point size <input type="range" id="hd-size" min="1" max="10" step="0.5" value="2"> '

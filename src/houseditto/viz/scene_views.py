@@ -70,15 +70,19 @@ def write_affordance_viewer(cloud: PointCloud, scores: np.ndarray, hotspots, pat
 def write_twin_viewer(model, path: str | Path, title: str, info: dict[str, str] | None = None) -> Path:
     """The discovered scene: static points grey (or in scan colours), each part in its own colour on
     a slider that moves it through its observed range, joint axes as arrows."""
+    from houseditto.export.labels import label_text, part_labels
     from houseditto.viz.html_viewer import LayerJoint
 
     pal = part_colours(max(len(model.parts), 1))
     layers = [CloudLayer("static (grey)", model.static_xyz, np.tile(STATIC_GREY, (len(model.static_xyz), 1))),
               CloudLayer("static (scan colours)", model.static_xyz, model.static_rgb, visible=False)]
     arrows = []
+    labels = part_labels(model.parts)
     for p, colour in zip(model.parts, pal):
-        name = f"part {p.id} ({p.joint_type})"
-        joint = LayerJoint(f"part {p.id}", p.joint_type, tuple(p.axis), tuple(p.pivot), p.range[0], p.range[1])
+        word = label_text(labels[p.id])
+        name = f"{word} {p.id} ({p.joint_type})"
+        joint = LayerJoint(f"{word} {p.id}", p.joint_type, tuple(p.axis), tuple(p.pivot), p.range[0],
+                           p.range[1])
         layers.append(CloudLayer(name, p.segment_xyz, np.tile(colour, (len(p.segment_xyz), 1)), joint=joint))
         arrows.append(Arrow(p.pivot, p.axis, 0.6 if p.joint_type == "revolute" else 0.4, tuple(colour),
                             f"{name}: axis {np.round(p.axis, 2).tolist()}"))

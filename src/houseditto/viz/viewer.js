@@ -347,6 +347,10 @@
     var L = layers[i];
     L.value = v;
     L.model = jointMatrix(L.joint, v);
+    var shown = document.querySelector('span[data-joint-shown="' + i + '"]');
+    if (shown) {  // degrees for a revolute joint, centimetres for a prismatic one
+      shown.textContent = L.joint.type === "revolute" ? (v * 180 / Math.PI).toFixed(0) + "\u00b0" : (v * 100).toFixed(1) + " cm";
+    }
     body.dataset.jointValues = layers.map(function (K) { return K.joint ? K.value.toFixed(4) : ""; }).join(",");
   }
   var sliders = document.querySelectorAll("input[data-joint]");

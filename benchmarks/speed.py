@@ -1,0 +1,64 @@
+"""The speed report: every stage of ``houseditto run`` on the demo apartment, and our PointNet++ layers
+against a straightforward implementation, side by side in one run.
+
+    python benchmarks/speed.py --out results/speed
+
+Writes ``OUT/stages.md`` / ``.json`` (:mod:`houseditto.speed`, the same as ``houseditto bench``),
+``OUT/pointnet.json`` (:mod:`benchmarks.pointnet_speed`) and ``OUT/speed.md`` with both tables, the
+commit and the machine. Timings are wall clock on whatever else the machine runs: compare ratios
+measured in one run, not seconds across runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import tempfile
+from pathlib import Path
+
+from houseditto.eval.provenance import git_commit
+from houseditto.io_utils import atomic_write_json, atomic_write_text
+from houseditto.speed import markdown, profile_run
+
+sys.path.insert(0, str(Path(__file__).parent))
+import pointnet_speed
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results/speed")
+    ap.add_argument("--scene", default=None, help="scene.json (default: the demo apartment)")
+    ap.add_argument("--repeats", type=int, default=5, help="PointNet++ timings: repeats per size")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="hd_speed_") as tmp:
+        rows, summary = profile_run(args.scene, tmp)
+    st, head = summary["stats"], summary["headline"]
+    title = (f"`houseditto run` on {args.scene or 'the demo apartment'}: {rows[0]['seconds']:.1f} s, "
+             f"{head['parts found']} parts found, {st['hotspots_tried']} tries, {st['pulls']} pulls")
+    stages = markdown(rows, title)
+    atomic_write_text(out / "stages.md", stages)
+    atomic_write_json(out / "stages.json", {"commit": git_commit(), "title": title, "rows": rows,
+                                            "headline": head, "stats": st})
+    pointnet_speed.main(["--out", str(out / "pointnet.json"), "--repeats", str(args.repeats)])
+    pn = json.loads((out / "pointnet.json").read_text())["rows"]
+    lines = [f"# Speed (commit {git_commit()[:10]}, {platform.machine()}, {platform.python_version()}, "
+             "1 torch thread)", "", "Regenerate: `python benchmarks/speed.py --out results/speed`.", "", stages, "",
+             "### PointNet++: ours against the straightforward implementation (`benchmarks/pointnet_speed.py`)", "",
+             "| points | max abs difference | inference: ours / straightforward (s) | ratio | training step: ours / "
+             "straightforward (s) | ratio |", "|---|---|---|---|---|---|"]
+    for r in pn:
+        i, t = r["inference"], r["training step"]
+        lines.append(f"| {r['points']} | {r['max_abs_difference']:.1e} | "
+                     f"{i['ours_s']:.3f} / {i['straightforward_s']:.3f} | {i['ratio']:.2f}× | "
+                     f"{t['ours_s']:.3f} / {t['straightforward_s']:.3f} | {t['ratio']:.2f}× |")
+    atomic_write_text(out / "speed.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
