@@ -43,7 +43,10 @@ def _variants() -> dict[str, SystemConfig]:
         "default": base,
         "no-adaptation": replace(base, explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
-        "coverage-map-order": replace(base, explore=replace(ex, coverage=replace(ex.coverage, verifier_prior=False))),
+        "coverage-no-stop": replace(base, explore=replace(ex, coverage=replace(
+            ex.coverage, min_score=0.0, patience=0))),
+        "coverage-map-order": replace(base, explore=replace(ex, coverage=replace(
+            ex.coverage, verifier_prior=False, min_score=0.0, patience=0))),
         "apartment-weights": replace(base, affordance_weights=packaged("affordance_apartments.pt"),
                                      verifier_weights=packaged("verifier_apartments.pt"),
                                      explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
@@ -58,8 +61,9 @@ def _variants() -> dict[str, SystemConfig]:
 
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
-``no-coverage``: without the coverage phase; ``coverage-map-order``: the coverage tiles in the
-map's order (not the verifier's); ``no-colour-removal``: the map trained on the same broad
+``no-coverage``: without the coverage phase; ``coverage-no-stop``: the coverage phase without its
+stop rule (to ``max_tries``: the records :mod:`benchmarks.stop_rules` replays); ``coverage-map-order``:
+the same with the tiles in the map's order, not the verifier's; ``no-colour-removal``: the map trained on the same broad
 data without colour removal (``--colour-free-p 0``; the verifier as shipped); ``apartment-weights``:
 the previous release's map and verifier (trained on the plain apartments only, with colour), coverage
 on, no adaptation;

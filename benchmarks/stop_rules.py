@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     table, lines = {}, []
     for folder in map(Path, args.runs):
         records = load(folder)
-        name = folder.parent.parent.name if folder.parent.name == "scenes" else folder.name
+        name = f"{folder.parent.parent.name} / {folder.name}" if folder.parent.name == "scenes" else folder.name
         rows = [replay(records, p, s) for p in PATIENCES for s in MIN_SCORES]
         table[name] = {"runs": str(folder), "rows": rows}
         cell = {(r["patience"], r["min_score"]): r for r in rows}
@@ -106,8 +106,9 @@ def _plot(table: dict, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, t in table.items():
-        pat = [r for r in t["rows"] if r["min_score"] == 0.0]
-        thr = [r for r in t["rows"] if r["patience"] == 0]  # the two rules alone (the table has every pair)
+        by_tries = sorted(t["rows"], key=lambda r: r["tries_per_part"])
+        pat = [r for r in by_tries if r["min_score"] == 0.0]
+        thr = [r for r in by_tries if r["patience"] == 0]  # the two rules alone (the table has every pair)
         line, = ax.plot([r["tries_per_part"] for r in pat], [r["recall"] for r in pat], "o-", label=f"{name}: patience")
         ax.plot([r["tries_per_part"] for r in thr], [r["recall"] for r in thr], "s--", color=line.get_color(),
                 label=f"{name}: min score")

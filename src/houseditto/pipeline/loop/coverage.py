@@ -63,9 +63,13 @@ class CoverageConfig:
     max_tries: int = 150
     """The coverage phase stops after this many tries in all (≈ 3 minutes of a 2-core machine)."""
     patience: int = 0
-    """The coverage phase stops after this many of its tries in a row found no new part (0: never)."""
-    min_score: float = 0.0
-    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never)."""
+    """The coverage phase stops after this many of its tries in a row found no new part (0: never; on
+    val and the validation source it costs more parts than ``min_score`` for the same tries)."""
+    min_score: float = 0.1
+    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never). Chosen
+    on val apartments 0–3 and the validation source (``benchmarks/stop_rules.py``,
+    ``results/generalisation/stop_rules``): against no rule, tries per true part 6.19 → 3.69 and 17.18 →
+    5.89, discovery recall 0.933 → 0.919 and 0.830 → 0.793 (estimated)."""
     verifier_prior: bool = True
     """With a verifier, every grasp is scored by it (the probability that pulling there moves a part)
     and the tiles go in order of their best grasp; off, or without one, the map's score."""
