@@ -85,13 +85,13 @@ def test_sideways_pulls_do_not_open_a_closed_door_and_the_next_direction_is_trie
     assert then_back.status == TrialStatus.MOVED and then_back.pulls == 2
 
 
-def _tiles(score_wall: float, score_door: float):
+def _tiles(score_wall: float, score_door: float, calibrated: bool = True):
     """Coverage tiles of the scripted scene: four wall tiles (nothing moves), then the door's."""
     from houseditto.pipeline.loop.coverage import Tile
 
     wall = [Tile((_hotspot(-0.5 + 0.3 * k, 1.0, score_wall, x=0.0),), np.array([0.0, -0.5 + 0.3 * k, 1.0]),
-                 score_wall) for k in range(4)]
-    door = Tile((_hotspot(0.3, 0.5, score_door),), np.array([0.02, 0.2, 0.5]), score_door)
+                 score_wall, calibrated) for k in range(4)]
+    door = Tile((_hotspot(0.3, 0.5, score_door),), np.array([0.02, 0.2, 0.5]), score_door, calibrated)
     return [*wall, door]
 
 
@@ -110,3 +110,7 @@ def test_coverage_stop_rules_end_the_phase_and_say_why():
     parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),
                                   replace(base, coverage=replace(cover, min_score=0.35)), tiles=_tiles(0.4, 0.3))
     assert not parts and log.coverage_tried == 4 and log.stop_reason == StopReason.COVERAGE_SCORE
+    parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),  # map scores: no score rule
+                                  replace(base, coverage=replace(cover, min_score=0.35)),
+                                  tiles=_tiles(0.4, 0.3, calibrated=False))
+    assert len(parts) == 1 and log.stop_reason == StopReason.COVERED

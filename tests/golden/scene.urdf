@@ -25,32 +25,31 @@
     <collision name="static_17"><origin xyz="-0.1524 0.375 0.4815"/><geometry><box size="0.0941 0.05 0.7053"/></geometry></collision>
     <collision name="static_18"><origin xyz="-0.075 -0.375 0.4945"/><geometry><box size="0.05 0.05 0.6792"/></geometry></collision>
     <collision name="static_19"><origin xyz="-0.075 0.375 0.4945"/><geometry><box size="0.05 0.05 0.6792"/></geometry></collision>
-    <collision name="static_20"><origin xyz="0.0923 -0.375 0.4715"/><geometry><box size="0.2827 0.05 0.7253"/></geometry></collision>
-    <collision name="static_21"><origin xyz="0.0723 0.375 0.4717"/><geometry><box size="0.244 0.05 0.7248"/></geometry></collision>
+    <collision name="static_20"><origin xyz="0.0981 -0.375 0.4715"/><geometry><box size="0.2941 0.05 0.7253"/></geometry></collision>
+    <collision name="static_21"><origin xyz="0.0941 0.375 0.4717"/><geometry><box size="0.2874 0.05 0.7248"/></geometry></collision>
     <collision name="static_22"><origin xyz="1.425 0 -0.025"/><geometry><box size="2.45 0.7 0.05"/></geometry></collision>
-    <collision name="static_23"><origin xyz="0.2236 0.375 0.4907"/><geometry><box size="0.0472 0.05 0.6868"/></geometry></collision>
-    <collision name="static_24"><origin xyz="0.2582 -0.375 0.7675"/><geometry><box size="0.0164 0.05 0.1331"/></geometry></collision>
-    <collision name="static_25"><origin xyz="0.2582 0.375 0.8091"/><geometry><box size="0.0164 0.05 0.05"/></geometry></collision>
+    <collision name="static_23"><origin xyz="0.2582 -0.375 0.7675"/><geometry><box size="0.0164 0.05 0.1331"/></geometry></collision>
+    <collision name="static_24"><origin xyz="0.2582 0.375 0.8091"/><geometry><box size="0.0164 0.05 0.05"/></geometry></collision>
   </link>
-  <!-- part 0: door (revolute, range 0 to 83.4 deg) -->
+  <!-- part 0: door (revolute, range 0 to 89.7 deg) -->
   <link name="part_00_door">
-    <inertial><origin xyz="0.0003 -0.1922 0.001" rpy="1.4698 1.5566 1.4859"/><mass value="1.0"/><inertia ixx="0.0123" iyy="0.0234" izz="0.0356" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0.0003 -0.1922 0.001" rpy="1.4698 1.5566 1.4859"/><geometry><box size="0.5298 0.3833 0.0235"/></geometry><material name="part0"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="0.0003 -0.1922 0.001" rpy="1.4698 1.5566 1.4859"/><geometry><box size="0.5298 0.3833 0.0235"/></geometry></collision>
+    <inertial><origin xyz="0.0095 -0.1982 -0.0012" rpy="1.581 1.5437 1.5863"/><mass value="1.0"/><inertia ixx="0.0116" iyy="0.0231" izz="0.0347" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.0095 -0.1982 -0.0012" rpy="1.581 1.5437 1.5863"/><geometry><box size="0.5267 0.3728 0.01"/></geometry><material name="part0"><color rgba="0.9 0.45 0.1 1"/></material></visual>
+    <collision><origin xyz="0.0095 -0.1982 -0.0012" rpy="1.581 1.5437 1.5863"/><geometry><box size="0.5267 0.3728 0.01"/></geometry></collision>
   </link>
-  <joint name="joint_0" type="revolute"><parent link="scene_static"/><child link="part_00_door"/><origin xyz="0.2745 0.3904 0.3805"/><axis xyz="-0.0023 -0.0022 1.0"/><limit lower="0" upper="1.4557" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
-  <!-- part 1: door (revolute, range 0 to 89.3 deg) -->
+  <joint name="joint_0" type="revolute"><parent link="scene_static"/><child link="part_00_door"/><origin xyz="0.274 0.3899 0.3783"/><axis xyz="-0.0015 -0.0029 1.0"/><limit lower="0" upper="1.5659" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
+  <!-- part 1: door (revolute, range 0 to 85.2 deg) -->
   <link name="part_01_door">
-    <inertial><origin xyz="0.0044 0.1958 -0.0029" rpy="-0.7723 1.5686 -0.7774"/><mass value="1.0"/><inertia ixx="0.0115" iyy="0.0237" izz="0.0351" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0.0044 0.1958 -0.0029" rpy="-0.7723 1.5686 -0.7774"/><geometry><box size="0.5326 0.3709 0.0121"/></geometry><material name="part1"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="0.0044 0.1958 -0.0029" rpy="-0.7723 1.5686 -0.7774"/><geometry><box size="0.5326 0.3709 0.0121"/></geometry></collision>
+    <inertial><origin xyz="0.0049 0.1965 -0.0033" rpy="0.5852 1.5665 0.5824"/><mass value="1.0"/><inertia ixx="0.0113" iyy="0.0233" izz="0.0346" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.0049 0.1965 -0.0033" rpy="0.5852 1.5665 0.5824"/><geometry><box size="0.529 0.3677 0.0118"/></geometry><material name="part1"><color rgba="0.9 0.45 0.1 1"/></material></visual>
+    <collision><origin xyz="0.0049 0.1965 -0.0033" rpy="0.5852 1.5665 0.5824"/><geometry><box size="0.529 0.3677 0.0118"/></geometry></collision>
   </link>
-  <joint name="joint_1" type="revolute"><parent link="scene_static"/><child link="part_01_door"/><origin xyz="0.2742 -0.3898 0.3824"/><axis xyz="0.0022 -0.0022 -1.0"/><limit lower="0" upper="1.5594" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
+  <joint name="joint_1" type="revolute"><parent link="scene_static"/><child link="part_01_door"/><origin xyz="0.274 -0.3895 0.3858"/><axis xyz="0.0016 -0.001 -1.0"/><limit lower="0" upper="1.4879" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
   <!-- part 2: drawer (prismatic, range 0 to 0.344 m) -->
   <link name="part_02_drawer">
     <inertial><origin xyz="0.0056 -0.0108 -0.073" rpy="-1.5748 -0.0516 -1.5694"/><mass value="1.0"/><inertia ixx="0.0101" iyy="0.0495" izz="0.0595" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0.0056 -0.0108 -0.073" rpy="-1.5748 -0.0516 -1.5694"/><geometry><box size="0.7705 0.347 0.0232"/></geometry><material name="part2"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="0.0121 -0.2019 -0.0631" rpy="-1.5748 -0.0516 -1.5694"/><geometry><box size="0.3879 0.347 0.0107"/></geometry></collision>
+    <collision><origin xyz="0.0122 -0.2039 -0.063" rpy="-1.5748 -0.0516 -1.5694"/><geometry><box size="0.3838 0.347 0.0105"/></geometry></collision>
   </link>
   <joint name="joint_2" type="prismatic"><parent link="scene_static"/><child link="part_02_drawer"/><origin xyz="0.2837 0.0081 0.705"/><axis xyz="1.0 -0.001 0.0036"/><limit lower="0" upper="0.3443" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
 </robot>

@@ -14,7 +14,8 @@ grasps go best first. Tiles are tried in passes, best score first (fronts before
 a tie; the test-time re-ranking reorders them as outcomes come): every tile's first grasp, then every
 tile's next, up to ``tries_per_tile`` each; a grasp on a found part, or close to a failed try facing
 its way, is skipped. The phase ends when every tile is tried, after ``max_tries``, after
-``patience`` tries in a row found no new part, or when the next grasp scores below ``min_score``.
+``patience`` tries in a row found no new part, or when the next grasp's verifier score falls below
+``min_score``.
 """
 
 from __future__ import annotations
@@ -66,7 +67,9 @@ class CoverageConfig:
     """The coverage phase stops after this many of its tries in a row found no new part (0: never; on
     val and the validation source it costs more parts than ``min_score`` for the same tries)."""
     min_score: float = 0.1
-    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never). Chosen
+    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never); only
+    on scores that are the verifier's probabilities (a map that scores everything low is the case the
+    phase exists for, so map-scored tiles are tried to ``max_tries``). Chosen
     on val apartments 0–3 and the validation source (``benchmarks/stop_rules.py``,
     ``results/generalisation/stop_rules``): against no rule, tries per true part 6.19 → 3.69 and 17.18 →
     5.89, discovery recall 0.933 → 0.919 and 0.830 → 0.793 (estimated)."""
@@ -81,11 +84,14 @@ class CoverageConfig:
 
 @dataclass(frozen=True)
 class Tile:
-    """A piece of a planar region: its ``grasps`` best first, ``centre`` (3,) m and ``score`` (its best map score)."""
+    """A piece of a planar region: its ``grasps`` best first, ``centre`` (3,) m and ``score`` (its best
+    grasp's); ``calibrated``: the scores are the verifier's probabilities (:func:`with_grasp_scores`),
+    not the map's, so ``min_score`` may stop the phase on them."""
 
     grasps: tuple[Hotspot, ...]
     centre: np.ndarray
     score: float
+    calibrated: bool = False
 
 
 def planar_regions(xyz: np.ndarray, normals: np.ndarray, cfg: CoverageConfig,
@@ -162,7 +168,7 @@ def with_grasp_scores(tiles: list[Tile], scores: np.ndarray, cfg: CoverageConfig
         s = np.asarray(scores[at:at + len(t.grasps)], np.float64)
         at += len(t.grasps)
         grasps = tuple(replace(t.grasps[i], score=float(s[i])) for i in np.argsort(-s, kind="stable"))
-        out.append(Tile(grasps, t.centre, float(s.max())))
+        out.append(Tile(grasps, t.centre, float(s.max()), calibrated=True))
     return _ordered(out, cfg)
 
 

@@ -43,7 +43,7 @@ class StopReason(StrEnum):
     COVERED = "every planar region tried or covered by a found part"
     COVERAGE_BUDGET = "coverage.max_tries reached"
     COVERAGE_PATIENCE = "coverage.patience: no new part in a row of coverage tries"
-    COVERAGE_SCORE = "coverage.min_score: the next grasp scores below it"
+    COVERAGE_SCORE = "coverage.min_score: the next grasp's verifier score is below it"
     NO_COVERAGE = "coverage off"
 
 
@@ -185,7 +185,7 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreL
                 if cover.patience and log.coverage_tried - last >= cover.patience:
                     return StopReason.COVERAGE_PATIENCE
                 score = float(ranker.scores([g])[0])
-                if score < cover.min_score:
+                if tiles[k].calibrated and score < cover.min_score:
                     return StopReason.COVERAGE_SCORE
                 log.coverage_tried += 1
                 log.coverage_scores.append(score)
