@@ -52,3 +52,29 @@ def test_a_killed_collection_resumes_to_the_straight_runs_shards(dataset, tmp_pa
             for k in a.files:
                 assert np.array_equal(a[k], b[k]), (name, k)
     assert not list(killed.rglob("*.tmp"))  # a half-written file of the killed run is cleared on resume
+
+
+TRAIN = """
+import sys
+from test_training import tiny_affordance_config
+from houseditto.train.affordance import train_affordance
+train_affordance(tiny_affordance_config(sys.argv[1], sys.argv[2]), progress=False)
+"""
+
+
+def test_a_killed_training_resumes_to_the_straight_runs_weights(dataset, tmp_path):
+    from houseditto.models.affordance import AffordanceNet
+    from houseditto.train.affordance import train_affordance
+    from test_training import tiny_affordance_config
+
+    root, _, _ = dataset
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-c", TRAIN, str(root), str(killed)],
+                            env={**os.environ, "PYTHONPATH": str(Path(__file__).parent)})
+    _kill_when(proc, lambda: (killed / "last.pt").exists())  # after epoch 1, somewhere in epoch 2
+    assert proc.returncode == -signal.SIGKILL
+    resumed = train_affordance(tiny_affordance_config(root, killed), progress=False)  # the same command, rerun
+    straight = train_affordance(tiny_affordance_config(root, tmp_path / "straight"), progress=False)
+    assert [h["epoch"] for h in resumed] == [1, 2] and resumed[1]["train_loss"] == straight[1]["train_loss"]
+    a, b = (AffordanceNet.from_checkpoint(d / "last.pt") for d in (killed, tmp_path / "straight"))
+    assert all(np.array_equal(x.detach().numpy(), y.detach().numpy()) for x, y in zip(a.parameters(), b.parameters()))

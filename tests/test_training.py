@@ -18,11 +18,16 @@ TINY_ART = ArticulationNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (
                                  fp_widths=((32,), (32,)), attention_heads=2, head_width=16)
 
 
+def tiny_affordance_config(root, out) -> AffordanceTrainConfig:
+    """Two epochs of the tiny affordance net on the tiny dataset at ``root``, into ``out``."""
+    return AffordanceTrainConfig(data=(str(root),), val=(str(root),), out=str(out), epochs=2, batch_size=4,
+                                 n_points=256, blocks_per_scene=4, val_blocks_per_scene=2, val_scenes_for_hotspots=1,
+                                 net=TINY_AFF)
+
+
 def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
     root, _, _ = dataset
-    cfg = AffordanceTrainConfig(data=(str(root),), val=(str(root),), out=str(tmp_path / "run"), epochs=2,
-                                batch_size=4, n_points=256, blocks_per_scene=4, val_blocks_per_scene=2,
-                                val_scenes_for_hotspots=1, net=TINY_AFF)
+    cfg = tiny_affordance_config(root, tmp_path / "run")
     # stopped after its first epoch (as a killed run is), then rerun with the same command
     first = train_affordance(replace(cfg, max_minutes=1e-9), progress=False)
     assert [h["epoch"] for h in first] == [1]
