@@ -78,3 +78,20 @@ def test_a_killed_training_resumes_to_the_straight_runs_weights(dataset, tmp_pat
     assert [h["epoch"] for h in resumed] == [1, 2] and resumed[1]["train_loss"] == straight[1]["train_loss"]
     a, b = (AffordanceNet.from_checkpoint(d / "last.pt") for d in (killed, tmp_path / "straight"))
     assert all(np.array_equal(x.detach().numpy(), y.detach().numpy()) for x, y in zip(a.parameters(), b.parameters()))
+
+
+def test_a_killed_run_leaves_no_output_and_its_rerun_matches_a_straight_run(object_scene_factory, tmp_path):
+    import golden_files
+    from houseditto.cli import main
+
+    scene = object_scene_factory("nightstand", 1)
+    argv = ["run", "--scene", str(scene), "--preset", "fast-test", "--max-hotspots", "4"]
+    out = tmp_path / "killed"
+    cli = "import sys; from houseditto.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", cli, "--quiet", *argv, "--out", str(out)])
+    _kill_when(proc, lambda: any(tmp_path.glob(".killed.partial-*/hotspots.json")))  # mid-interaction
+    assert not (out / "articulation.json").exists()  # nothing half-written reached --out
+    assert main(["--quiet", *argv, "--out", str(out)]) == 0  # the same command, rerun
+    assert not list(tmp_path.glob(".killed.partial-*"))  # the killed run's stage is cleared
+    assert main(["--quiet", *argv, "--out", str(tmp_path / "straight")]) == 0
+    assert golden_files.rounded_outputs(out) == golden_files.rounded_outputs(tmp_path / "straight")

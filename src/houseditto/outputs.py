@@ -5,7 +5,8 @@ that cannot be written (an existing file where a folder is wanted or the reverse
 a file, a folder without write permission) — before minutes of compute are spent.
 :func:`staged_dir` gives a command a fresh sibling folder to write into and moves its contents into
 the real output folder only when the block ends without an exception; on failure the stage is
-deleted and whatever the output folder held before is untouched.
+deleted and whatever the output folder held before is untouched; a stage left by a killed command is
+removed when the next command writes into the same folder.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from houseditto.errors import InputFileError
 from houseditto.io_utils import checked_path
+from houseditto.logs import log
 
 
 def _writable_ancestor(path: Path) -> None:
@@ -62,6 +64,9 @@ def staged_dir(out) -> Iterator[Path]:
     ``out`` when the block succeeds (other files in ``out`` are kept), and it is removed either way."""
     out = check_output_dir(out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    for stale in out.parent.glob(f".{out.name}.partial-*"):  # left by a killed run into the same folder
+        log.info("removing %s, left by an interrupted run", stale)
+        shutil.rmtree(stale, ignore_errors=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
         yield stage
