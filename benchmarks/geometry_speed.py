@@ -1,0 +1,122 @@
+"""The geometric stage's cost and accuracy, against settings that spend less and a plain ICP.
+
+    python benchmarks/geometry_speed.py --scenes 6 --parts 4 --out results/speed/geometry.json
+
+The interactions are :func:`articulation_eval.interactions` (val apartments, full-resolution explore
+and refinement pulls; cached in ``--cache`` so that every method sees the same clouds, and a rerun
+skips the collection). Each method estimates every interaction, interleaved (interaction by
+interaction, so the machine's load falls on all alike); per method: seconds per estimate (median and
+mean), the ratio to ``default``, mobile IoU and axis errors (deg; mean, median) per joint type
+(:mod:`houseditto.eval.metrics`). Methods: the shipped estimator (network + geometric stage) with its
+:class:`~houseditto.pipeline.geometric.GeometryConfig` and with cheaper ones (:data:`CHEAPER`), and
+*plain ICP*: trimmed point-to-point ICP (:func:`houseditto.geometry.icp`) of the before points within
+``reach_m`` of the contact onto the after cloud, started at the contact's displacement, read as a
+screw (no segmentation, no starts, no acceptance).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.io_utils import atomic_write_json
+from houseditto.pipeline.geometric import GeometryConfig
+
+sys.path.insert(0, str(Path(__file__).parent))
+import articulation_eval
+
+CHEAPER: dict[str, dict] = {
+    "fewer samples": {"start_samples": 150, "refine_samples": 1200, "score_samples": 800},
+    "shorter ICP": {"start_iterations": 10, "refine_iterations": (25, 10)},
+}
+"""GeometryConfig overrides tried against the default."""
+
+
+def _load_or_collect(cache: Path, scenes: int, parts: int) -> list[dict]:
+    if cache.exists():
+        with np.load(cache, allow_pickle=False) as z:
+            n = int(z["count"])
+            return [{k.split("/", 1)[1]: (z[k].item() if z[k].ndim == 0 else z[k]) for k in z.files
+                     if k.startswith(f"{i}/")} for i in range(n)]
+    samples = list(articulation_eval.interactions(scenes, parts))
+    arrays = {"count": np.array(len(samples))}
+    for i, s in enumerate(samples):
+        arrays |= {f"{i}/{k}": np.asarray(v) for k, v in s.items()}
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(cache, **arrays)
+    return samples
+
+
+def plain_icp(s: dict, cfg: GeometryConfig):
+    """The plain point-to-point ICP estimate of one interaction (module docstring)."""
+    from houseditto.geometry import icp, screw_from_motion
+    from houseditto.types import JointEstimate
+
+    b, a = s["before_xyz"].astype(np.float64), s["after_xyz"].astype(np.float64)
+    c0, c1 = np.asarray(s["contact_before"], np.float64), np.asarray(s["contact_after"], np.float64)
+    near = np.linalg.norm(b - c0, axis=1) < cfg.reach_m
+    fit = icp(b[near], a, init_t=c1 - c0, inlier_m=cfg.inlier_m)
+    screw = screw_from_motion(fit.rotation, fit.translation, b[near].mean(axis=0))
+    moved = np.linalg.norm(b @ fit.rotation.T + fit.translation - b, axis=1) > cfg.inlier_m
+    return JointEstimate(screw.joint_type, screw.axis, screw.pivot, screw.state, near & moved,
+                         np.zeros(len(a), bool), "plain icp", 1.0, fit.rmse_m, fit.inlier_ratio)
+
+
+def _summary(rows: list[dict], seconds: list[float]) -> dict:
+    out = {"n": len(rows), "seconds_median": float(np.median(seconds)), "seconds_mean": float(np.mean(seconds)),
+           "iou": float(np.mean([r["iou"] for r in rows]))}
+    for jt in ("prismatic", "revolute"):
+        errs = [r["axis_deg"] for r in rows if r["joint_type"] == jt]
+        out[jt] = {"n": len(errs), "axis_deg_mean": float(np.mean(errs)) if errs else float("nan"),
+                   "axis_deg_median": float(np.median(errs)) if errs else float("nan")}
+    return out
+
+
+def main(argv=None) -> int:
+    import torch
+
+    from houseditto.models.articulation import ArticulationNet
+    from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.weights import packaged
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", type=int, default=6)
+    ap.add_argument("--parts", type=int, default=4)
+    ap.add_argument("--cache", default="data/geometry_speed_interactions.npz")
+    ap.add_argument("--out", default="results/speed/geometry.json")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    samples = _load_or_collect(Path(args.cache), args.scenes, args.parts)
+    model = ArticulationNet.from_checkpoint(packaged("articulation_full.pt"))
+    base = GeometryConfig()
+    methods = {"default": ArticulationEstimator(model, 1024, base)}
+    methods |= {name: ArticulationEstimator(model, 1024, replace(base, **o)) for name, o in CHEAPER.items()}
+    methods["plain icp"] = "plain icp"
+    rows = {m: [] for m in methods}
+    seconds = {m: [] for m in methods}
+    for s in samples:  # interleaved: every method on this interaction, then the next
+        for name, method in methods.items():
+            t = time.perf_counter()
+            est = plain_icp(s, base) if method == "plain icp" else articulation_eval.estimate(method, s)
+            seconds[name].append(time.perf_counter() - t)
+            rows[name].append(articulation_eval.score(est, s))
+    table = {m: _summary(rows[m], seconds[m]) for m in methods}
+    ref = table["default"]["seconds_median"]
+    print(f"{len(samples)} interactions ({args.scenes} val apartments)\n\n| method | s per estimate (median) | "
+          "× default | IoU | prismatic axis° mean / median | revolute axis° mean / median |\n|---|---|---|---|---|---|")
+    for m, t in table.items():
+        t["speedup"] = ref / t["seconds_median"]
+        print(f"| {m} | {t['seconds_median']:.2f} | {t['speedup']:.2f} | {t['iou']:.3f} | "
+              f"{t['prismatic']['axis_deg_mean']:.2f} / {t['prismatic']['axis_deg_median']:.2f} | "
+              f"{t['revolute']['axis_deg_mean']:.2f} / {t['revolute']['axis_deg_median']:.2f} |")
+    atomic_write_json(args.out, {"interactions": len(samples), "methods": table, "cheaper": CHEAPER})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
