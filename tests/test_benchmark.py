@@ -317,9 +317,11 @@ def test_eval_resumes_and_the_report_is_rebuilt_from_the_scene_files(tiny_runs):
     (out / "benchmark.json").unlink()
     rebuilt = write_report(out)
     assert same(rebuilt, {k: v for k, v in before.items() if k != "meta"})
-    start = time.perf_counter()
+    scene_files = sorted((out / "benchmark_scenes").glob("*.json"))
+    stamps = [(f.stat().st_mtime_ns, f.read_bytes()) for f in scene_files]
     again = run_benchmark(tiny_runs["scenes"], out, tiny_runs["cfg"], "test", False, ExecutorConfig("local", 2))
-    assert time.perf_counter() - start < 10 and same(again, tiny_runs["local"])
+    assert same(again, tiny_runs["local"])
+    assert [(f.stat().st_mtime_ns, f.read_bytes()) for f in scene_files] == stamps  # resumed: nothing recomputed
 
 
 def test_ray_executor_gives_the_local_pool_results(tiny_runs):

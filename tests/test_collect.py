@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -136,3 +137,27 @@ def test_datasets_are_deterministic_and_augment_consistently(dataset):
     np.testing.assert_array_equal(blocks[1]["points"].numpy(), blocks[1]["points"].numpy())
     annotated = AffordanceBlocks(root, n_points=512, blocks_per_scene=2, seed=5, label="annotation")
     assert (annotated[1]["labels"] >= 0).all()  # annotation-style labels cover every point
+
+
+def test_ray_tasks_write_through_the_driver_and_a_dead_worker_is_recorded(tmp_path):
+    """Ray tasks write into their own node's scratch folder and the driver writes what they return
+    (nodes share no disk); a task whose worker process dies is recorded under failures/, not fatal."""
+    import os
+
+    ray = pytest.importorskip("ray")
+    from houseditto.data.collect import EXECUTORS, SceneOutcome
+
+    def job(root, seed, cfg):  # nested: Ray ships it by value to its workers
+        if seed == 2:
+            os._exit(1)  # the worker process dies mid-scene
+        (Path(root) / "shards").mkdir(parents=True, exist_ok=True)
+        (Path(root) / "shards" / f"{seed}.txt").write_text(f"scene {seed} {cfg}")
+        return SceneOutcome(seed, True, "ok")
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+    outcomes = {o.seed: o for o in EXECUTORS["ray"](job, str(tmp_path), [1, 2, 3], "c", 2)}
+    assert outcomes[1].ok and outcomes[3].ok and not outcomes[2].ok
+    assert (tmp_path / "shards" / "1.txt").read_text() == "scene 1 c"  # written by the driver
+    assert sorted(p.name for p in (tmp_path / "shards").iterdir()) == ["1.txt", "3.txt"]
+    failure = json.loads(next((tmp_path / "failures").glob("*.json")).read_text())
+    assert failure["seed"] == 2 and failure["error"]

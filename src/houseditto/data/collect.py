@@ -1,9 +1,11 @@
 """``houseditto collect``: run :func:`explore_scene` over a range of scene seeds, resumably.
 
-Workers write their own shard (atomic), so a killed run loses at most the scenes in flight; a rerun
-skips finished scenes. Executors: ``local`` (a process pool, default both cores) or ``ray`` (the
-same tasks on a Ray cluster; ``pip install 'houseditto[ray]'``). A scene that fails is recorded
-under ``failures/`` and skipped, never fatal.
+Local workers write their own shard (atomic), so a killed run loses at most the scenes in flight; a
+rerun skips finished scenes. Executors: ``local`` (a process pool, default both cores) or ``ray`` (the
+same tasks on a Ray cluster; ``pip install 'houseditto[ray]'``): each task writes into a scratch
+folder of its own node and returns the files, which the driver writes, so the nodes need no shared
+disk. A scene that fails, or a task whose worker dies, is recorded under ``failures/`` and skipped,
+never fatal.
 """
 
 from __future__ import annotations
@@ -100,18 +102,43 @@ def _local(job: Callable, root: str, seeds: list[int], cfg, workers: int) -> Ite
                             yield SceneOutcome(s, False, "worker process died")
 
 
+def on_worker(job: Callable, seed: int, cfg) -> tuple[SceneOutcome, dict[str, bytes]]:
+    """Run ``job`` for one scene into a scratch folder of the machine it runs on, and return what it
+    wrote (path relative to the dataset → bytes) for the driver to write: a Ray worker on another node
+    shares no disk with the driver."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="hd_scene_") as tmp:
+        outcome = job(tmp, seed, cfg)
+        files = {p.relative_to(tmp).as_posix(): p.read_bytes() for p in sorted(Path(tmp).rglob("*")) if p.is_file()}
+    return outcome, files
+
+
 def _ray(job: Callable, root: str, seeds: list[int], cfg, workers: int) -> Iterator[SceneOutcome]:
+    """The scenes as Ray tasks (:func:`on_worker`); the driver writes every file they return under
+    ``root`` (atomically), and a task that dies (its worker crashed, its node left) is recorded under
+    ``failures/`` like a scene that raised, and the run goes on."""
     try:
         import ray
     except ImportError:
         raise HousedittoError("the Ray executor needs the 'ray' extra: pip install 'houseditto[ray]'") from None
+    from houseditto.io_utils import atomic_write_bytes
+
     if not ray.is_initialized():
         ray.init(ignore_reinit_error=True, log_to_driver=False)
-    task = ray.remote(job)
-    refs = [task.remote(root, s, cfg) for s in seeds]
+    task = ray.remote(max_retries=0)(on_worker)
+    refs = {task.remote(job, s, cfg): s for s in seeds}
     while refs:
-        ready, refs = ray.wait(refs, num_returns=1)
-        yield ray.get(ready[0])
+        (ready,), _ = ray.wait(list(refs), num_returns=1)
+        seed = refs.pop(ready)
+        try:
+            outcome, files = ray.get(ready)
+        except Exception as exc:  # the task died, not the scene: record and go on
+            yield record_failure(Path(root), seed, exc)
+            continue
+        for rel, data in files.items():
+            atomic_write_bytes(Path(root) / rel, data)
+        yield outcome
 
 
 EXECUTORS: dict[str, Callable[..., Iterator[SceneOutcome]]] = {"local": _local, "ray": _ray}
