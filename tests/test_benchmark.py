@@ -334,3 +334,39 @@ def test_ray_executor_gives_the_local_pool_results(tiny_runs):
 
     assert same(numbers("ray"), numbers("local"))
     assert same(tiny_runs["ray"], tiny_runs["local"])
+
+
+EVAL = """
+import sys, pickle
+from houseditto.eval.benchmark import run_benchmark
+from houseditto.eval.executors import ExecutorConfig
+scenes, cfg = pickle.loads(bytes.fromhex(sys.argv[2]))
+run_benchmark(scenes, sys.argv[1], cfg, "test", False, ExecutorConfig("local", workers=2))
+"""
+
+
+def test_a_killed_eval_resumes_to_the_straight_runs_results(tiny_runs):
+    """SIGKILL mid-scene (the worker and the driver), rerun the same command: the straight run's numbers."""
+    import os
+    import pickle
+    import signal
+    import subprocess
+    import sys
+
+    from houseditto.eval.benchmark import run_benchmark
+    from houseditto.eval.executors import ExecutorConfig
+
+    out = tiny_runs["root"] / "killed"
+    job = pickle.dumps((tiny_runs["scenes"], tiny_runs["cfg"])).hex()
+    proc = subprocess.Popen([sys.executable, "-c", EVAL, str(out), job], start_new_session=True)
+    t0 = time.monotonic()
+    while not (out / "benchmark_scenes").exists():  # started: the scene is being evaluated
+        assert proc.poll() is None and time.monotonic() - t0 < 300
+        time.sleep(0.05)
+    time.sleep(2.0)
+    os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker process
+    proc.wait()
+    assert not list((out / "benchmark_scenes").glob("*.json"))  # killed before the scene finished
+    again = run_benchmark(tiny_runs["scenes"], out, tiny_runs["cfg"], "test", False, ExecutorConfig("local", 2))
+    assert same(again, tiny_runs["local"])
+    assert not list(out.rglob("*.tmp"))
