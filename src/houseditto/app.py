@@ -40,8 +40,10 @@ FRAME_NOTES = {False: "outputs are z-up; a y-up input (x, y, z) is (x, -z, y) he
 
 
 def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemConfig = DEFAULT,
-              progress: bool = True) -> dict:
-    """Run the system on a simulated scene (``None``: the default scene); returns the summary dict."""
+              progress: bool = True, noise=None) -> dict:
+    """Run the system on a simulated scene (``None``: the default scene); returns the summary dict.
+    ``noise``: the sensor model of every render (a :class:`~houseditto.sim.camera.SensorNoise`;
+    None: the default model when ``cfg.noise`` is on, else none)."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import save_hotspots
@@ -61,7 +63,8 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     estimator = load_estimator(cfg)
     timings = {}
     t0 = time.perf_counter()
-    with SimRobot(scene, cfg.scan, cfg.observe, noise=SensorNoise() if cfg.noise else None, seed=cfg.seed) as robot:
+    noise = noise or (SensorNoise() if cfg.noise else None)
+    with SimRobot(scene, cfg.scan, cfg.observe, noise=noise, seed=cfg.seed) as robot:
         _stage(progress, f"scanning {scene.name}")
         scan = robot.scan(progress)
         timings["scan_s"] = time.perf_counter() - t0
