@@ -195,8 +195,9 @@ def test_view_of_an_output_folder_names_parts_and_shows_degrees(cabinet_run, tmp
     from houseditto.cli import main
 
     out, _, _ = cabinet_run
-    page_path = tmp_path / "twin.html"
-    assert main(["--quiet", "view", str(out), "--out", str(page_path)]) == 0
+    page_path, png = tmp_path / "twin.html", tmp_path / "twin.png"
+    assert main(["--quiet", "view", str(out), "--out", str(page_path), "--png", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     page = page_path.read_text()
     assert "door 0" in page or "door 1" in page or "door 2" in page
     assert "°)" in page and "drawer" in page and "https://" not in page

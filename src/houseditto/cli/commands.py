@@ -86,9 +86,20 @@ def cmd_view(args) -> int:
     from houseditto.viz.scene_views import write_cloud_viewer, write_twin_viewer
 
     src = Path(args.cloud)
+    if args.png and not src.is_dir():
+        raise InputFileError(src, "--png needs an output folder of `houseditto run`")
     if src.is_dir():  # an output folder of `houseditto run`
+        from houseditto.outputs import check_output_file
+        from houseditto.viz.snapshot import write_snapshot
+
         out = Path(args.out) if args.out else src / "viewer.html"
-        write_twin_viewer(SceneModel.load(src), out, f"{src.name}: discovered articulation")
+        if args.png:
+            check_output_file(args.png)
+        model = SceneModel.load(src)
+        write_twin_viewer(model, out, f"{src.name}: discovered articulation")
+        if args.png:
+            write_snapshot(model, args.png, f"{src.name}: {len(model.parts)} parts")
+            say(args, f"wrote {args.png}")
     else:
         if src.suffix.lower() == ".npz":
             cloud = PointCloud.load(src)

@@ -215,6 +215,8 @@ def _view(s, common) -> None:
     s.add_argument("--up", choices=["z", "y"], default="z",
                    help="up axis of a .ply / .pcd (default z)")
     s.add_argument("--out", default=None, help="output .html (default: beside the cloud; a folder's viewer.html)")
+    s.add_argument("--png", default=None, help="an output folder only: also a still picture (two views, parts "
+                                               "opened, axes, labels; needs matplotlib)")
 
 
 VERBS = {
