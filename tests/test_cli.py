@@ -45,6 +45,8 @@ def test_scene_scan_view_round_trip(tmp_path, capsys):
     (tmp_path / "scan.txt").write_text("1 2 3\n")
     assert main(["--quiet", "view", str(tmp_path / "scan.txt")]) == 2
     assert "scan.txt" in capsys.readouterr().err
+    assert main(["--quiet", "view", str(tmp_path / "scan.ply"), "--png", str(tmp_path / "x.png")]) == 2
+    assert "--png needs an output folder" in capsys.readouterr().err and not (tmp_path / "x.png").exists()
 
 
 def test_apartment_scene_from_a_split(tmp_path):
