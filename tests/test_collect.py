@@ -155,7 +155,10 @@ def test_ray_tasks_write_through_the_driver_and_a_dead_worker_is_recorded(tmp_pa
         return SceneOutcome(seed, True, "ok")
 
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
-    outcomes = {o.seed: o for o in EXECUTORS["ray"](job, str(tmp_path), [1, 2, 3], "c", 2)}
+    try:
+        outcomes = {o.seed: o for o in EXECUTORS["ray"](job, str(tmp_path), [1, 2, 3], "c", 2)}
+    finally:
+        ray.shutdown()
     assert outcomes[1].ok and outcomes[3].ok and not outcomes[2].ok
     assert (tmp_path / "shards" / "1.txt").read_text() == "scene 1 c"  # written by the driver
     assert sorted(p.name for p in (tmp_path / "shards").iterdir()) == ["1.txt", "3.txt"]
