@@ -123,13 +123,10 @@ def copy_weights(ours: PointNet2Seg, plain: Straightforward) -> None:
             bn2.load_state_dict(bn.state_dict())
 
 
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
+def _seconds(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
 
 
 def compare(n: int, repeats: int, batch: int = 2) -> dict:
@@ -154,8 +151,8 @@ def compare(n: int, repeats: int, batch: int = 2) -> dict:
         ours.train(mode != "inference"), plain.train(mode != "inference")
         t_ours, t_plain = [], []
         for _ in range(repeats):  # interleaved
-            t_ours.append(_median_time(lambda: step(ours), 1))
-            t_plain.append(_median_time(lambda: step(plain), 1))
+            t_ours.append(_seconds(lambda: step(ours)))
+            t_plain.append(_seconds(lambda: step(plain)))
         row[mode] = {"ours_s": float(np.median(t_ours)), "straightforward_s": float(np.median(t_plain)),
                      "ratio": float(np.median(t_plain) / np.median(t_ours))}
     return row

@@ -15,12 +15,11 @@ import argparse
 import json
 import platform
 import sys
-import tempfile
 from pathlib import Path
 
 from houseditto.eval.provenance import git_commit
-from houseditto.io_utils import atomic_write_json, atomic_write_text
-from houseditto.speed import markdown, profile_run
+from houseditto.io_utils import atomic_write_text
+from houseditto.speed import stage_report
 
 sys.path.insert(0, str(Path(__file__).parent))
 import pointnet_speed
@@ -33,16 +32,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5, help="PointNet++ timings: repeats per size")
     args = ap.parse_args(argv)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="hd_speed_") as tmp:
-        rows, summary = profile_run(args.scene, tmp)
-    st, head = summary["stats"], summary["headline"]
-    title = (f"`houseditto run` on {args.scene or 'the demo apartment'}: {rows[0]['seconds']:.1f} s, "
-             f"{head['parts found']} parts found, {st['hotspots_tried']} tries, {st['pulls']} pulls")
-    stages = markdown(rows, title)
-    atomic_write_text(out / "stages.md", stages)
-    atomic_write_json(out / "stages.json", {"commit": git_commit(), "title": title, "rows": rows,
-                                            "headline": head, "stats": st})
+    stages = stage_report(args.scene, out)
     pointnet_speed.main(["--out", str(out / "pointnet.json"), "--repeats", str(args.repeats)])
     pn = json.loads((out / "pointnet.json").read_text())["rows"]
     lines = [f"# Speed (commit {git_commit()[:10]}, {platform.machine()}, {platform.python_version()}, "

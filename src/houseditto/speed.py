@@ -137,3 +137,27 @@ def profile_run(scene: str | Path | None, out_dir: str | Path, cfg=None, threads
     with StageTimer() as timer:  # app.run_scene looked up inside: the wrapped one
         summary = app.run_scene(scene, out_dir, cfg or app.DEFAULT, progress=False)
     return timer.rows(), summary
+
+
+def stage_report(scene: str | Path | None, out: str | Path, threads: int = 1) -> str:
+    """Profile one run of ``scene`` (:func:`profile_run`, its outputs in a temporary folder) and write
+    ``out/stages.md`` and ``out/stages.json`` (rows, headline, stats, commit); returns the markdown."""
+    import platform
+    import tempfile
+
+    from houseditto.eval.provenance import git_commit
+    from houseditto.io_utils import atomic_write_json, atomic_write_text
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="hd_bench_") as tmp:
+        rows, summary = profile_run(scene, tmp, threads=threads)
+    st, head = summary["stats"], summary["headline"]
+    title = (f"`houseditto run` on {scene or 'the demo apartment'}: {rows[0]['seconds']:.1f} s, "
+             f"{head['parts found']} parts found, {st['hotspots_tried']} tries, {st['pulls']} pulls "
+             f"({platform.machine()}, {threads} torch thread(s))")
+    text = markdown(rows, title)
+    atomic_write_text(out / "stages.md", text)
+    atomic_write_json(out / "stages.json", {"commit": git_commit(), "title": title, "rows": rows,
+                                            "headline": head, "stats": st})
+    return text

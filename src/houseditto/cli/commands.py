@@ -253,25 +253,9 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    import platform
-    import tempfile
+    from houseditto.speed import stage_report
 
-    from houseditto.eval.provenance import git_commit
-    from houseditto.io_utils import atomic_write_json, atomic_write_text
-    from houseditto.speed import markdown, profile_run
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="hd_bench_") as tmp:
-        rows, summary = profile_run(args.scene, tmp, threads=args.threads)
-    st, head = summary["stats"], summary["headline"]
-    title = (f"`houseditto run` on {args.scene or 'the demo apartment'}: {rows[0]['seconds']:.1f} s, "
-             f"{head['parts found']} parts found, {st['hotspots_tried']} tries, {st['pulls']} pulls "
-             f"({platform.machine()}, {args.threads} torch thread(s))")
-    atomic_write_text(out / "stages.md", markdown(rows, title))
-    atomic_write_json(out / "stages.json", {"commit": git_commit(), "title": title, "rows": rows,
-                                            "headline": head, "stats": st})
-    say(args, markdown(rows, title))
+    say(args, stage_report(args.scene, args.out, args.threads))
     return 0
 
 

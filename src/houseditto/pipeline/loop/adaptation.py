@@ -66,14 +66,12 @@ class OutcomeRanker:
     def _features(self, hotspots: list[Hotspot]) -> np.ndarray:
         missing = [h for h in hotspots if _key(h) not in self.features]
         if missing:
-            f = np.asarray(self.embed(missing), np.float64)
-            f /= np.maximum(np.linalg.norm(f, axis=1, keepdims=True), 1e-12)
-            self.features.update({_key(h): v for h, v in zip(missing, f)})
+            self.remember(missing, self.embed(missing))
         return np.array([self.features[_key(h)] for h in hotspots]).reshape(len(hotspots), -1)
 
     def remember(self, hotspots: list[Hotspot], features: np.ndarray) -> None:
-        """Keep ``features`` (H, D) of ``hotspots`` computed elsewhere (the verifier's own pass), so
-        that they are not embedded again."""
+        """Keep ``features`` (H, D) of ``hotspots``, L2-normalised: from ``embed``, or computed
+        elsewhere (the verifier's own pass) so that they are not embedded again."""
         if self.embed is None or not len(hotspots):
             return
         f = np.asarray(features, np.float64)
