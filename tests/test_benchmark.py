@@ -175,6 +175,18 @@ def test_resume_key_changes_with_settings_and_weight_contents(tmp_path):
     assert config_digest(cfg) != d
 
 
+def test_resume_key_changes_with_the_code(tmp_path):
+    """Results are the code's: a copy of the package digests the same, one changed byte does not."""
+    import houseditto
+    from houseditto.eval.provenance import source_digest
+
+    copy = tmp_path / "houseditto"
+    shutil.copytree(Path(houseditto.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__", "*.pt"))
+    assert source_digest(copy) == source_digest()
+    (copy / "geometry.py").write_text((copy / "geometry.py").read_text() + "\n")
+    assert source_digest(copy) != source_digest()
+
+
 def test_portable_names_hold_no_absolute_path(tmp_path):
     from houseditto.eval.benchmark import BenchmarkConfig
     from houseditto.eval.provenance import portable_config

@@ -67,3 +67,27 @@ def test_normals_face_the_camera():
     xyz = np.c_[rng.uniform(0, 1, 500), rng.uniform(0, 1, 500), np.zeros(500)]
     n = estimate_normals(xyz, eyes=[[0.5, 0.5, 2.0]])
     assert np.all(n[:, 2] > 0.99)
+
+
+def test_normals_face_the_cameras_that_see_them_not_the_nearest():
+    """A free-standing box in a ring of cameras: the face towards the ring's centre has its nearest
+    camera behind the box, yet its normals point out of the box, towards the cameras that see it."""
+    rng = np.random.default_rng(3)
+    lo, hi = np.array([1.2, -0.3, 0.0]), np.array([1.8, 0.3, 0.8])
+    faces = []
+    for axis in range(3):
+        for side in (lo, hi):
+            if axis == 2 and side is lo:
+                continue  # the bottom rests on the floor
+            pts = rng.uniform(lo, hi, (600, 3))
+            pts[:, axis] = side[axis]
+            faces.append(pts)
+    xyz = np.concatenate(faces)
+    ring = np.arange(8) * np.pi / 4
+    eyes = np.c_[3.0 * np.cos(ring), 3.0 * np.sin(ring), np.full(8, 1.5)]
+    n = estimate_normals(xyz, eyes)
+    inner = faces[0]  # the x = 1.2 face, towards the ring's centre; its nearest camera is at x = 3
+    assert np.linalg.norm(eyes - inner.mean(axis=0), axis=1).argmin() == 0
+    assert np.mean(n[:600, 0] < 0) > 0.97
+    centre = (lo + hi) / 2
+    assert np.mean(np.einsum("ni,ni->n", n, xyz - centre) > 0) > 0.95  # every face: out of the box

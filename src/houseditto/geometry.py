@@ -137,24 +137,62 @@ def screw_from_motion(r: np.ndarray, t: np.ndarray, centre, revolute_min_rad: fl
 
 def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndarray | None = None,
                      with_curvature: bool = False):
-    """Unit normals by PCA of the ``k`` nearest neighbours, flipped towards the nearest of the camera
-    ``eyes`` (V, 3) that saw the cloud (metres, world frame). ``at``: indices of the points to
-    compute (default all); returns (len(at), 3) — and, ``with_curvature``, each neighbourhood's surface
-    variation λ₀ / (λ₀ + λ₁ + λ₂) (0 on a plane, 1/3 at most; high at creases and corners)."""
+    """Unit normals by PCA of the ``k`` nearest neighbours, turned towards the camera ``eyes`` (V, 3)
+    that saw each point (metres, world frame): with several eyes, towards those that see it
+    unoccluded (:func:`seen_from`; the nearest eye of a ring around free-standing furniture is often
+    behind the face), else the nearest one. ``at``: indices of the points to compute (default all);
+    returns (len(at), 3) — and, ``with_curvature``, each neighbourhood's surface variation
+    λ₀ / (λ₀ + λ₁ + λ₂) (0 on a plane, 1/3 at most; high at creases and corners)."""
     from scipy.spatial import cKDTree
 
     xyz = np.asarray(xyz, dtype=np.float64)
-    query = xyz if at is None else xyz[np.asarray(at)]
+    at = np.arange(len(xyz)) if at is None else np.asarray(at)
+    query = xyz[at]
     k = min(k, len(xyz))
-    _, idx = cKDTree(xyz).query(query, k=k)
+    dist, idx = cKDTree(xyz).query(query, k=k)
     nb = xyz[idx] - xyz[idx].mean(axis=1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", nb, nb)
     vals, vecs = np.linalg.eigh(cov)
     normals = vecs[:, :, 0]
-    eyes = np.asarray(eyes, dtype=np.float64).reshape(-1, 3)
-    nearest = eyes[cKDTree(eyes).query(query)[1]]
-    flip = np.einsum("ni,ni->n", normals, nearest - query) < 0
+    eyes = np.unique(np.asarray(eyes, dtype=np.float64).reshape(-1, 3), axis=0)
+    toward = eyes[cKDTree(eyes).query(query)[1]] - query
+    if len(eyes) > 1 and len(query):
+        spacing = float(np.median(dist[:, min(4, k - 1)])) if k > 1 else 0.01  # ≈ the sampling step
+        seen = seen_from(xyz, at, eyes, max(spacing, 1e-4))
+        to_eye = eyes[None, :, :] - query[:, None, :]
+        to_eye /= np.maximum(np.linalg.norm(to_eye, axis=2, keepdims=True), 1e-12)
+        vote = np.einsum("qvi,qv->qi", to_eye, seen.astype(np.float64))
+        toward = np.where(seen.any(axis=1)[:, None], vote, toward)
+    flip = np.einsum("ni,ni->n", normals, toward) < 0
     normals[flip] *= -1
     if with_curvature:
         return normals, vals[:, 0] / np.maximum(vals.sum(axis=1), 1e-12)
     return normals
+
+
+VISIBILITY_CELL_SPACINGS = 2.5
+"""The depth buffer of :func:`seen_from` has cells of this many point spacings at the nearest points."""
+
+
+def seen_from(xyz: np.ndarray, at: np.ndarray, eyes: np.ndarray, spacing_m: float) -> np.ndarray:
+    """(len(at), V) bool: whether point ``xyz[at]`` is the front-most surface of the cloud ``xyz``
+    (N, 3) seen from eye ``v`` — a depth buffer per eye in angular cells of
+    :data:`VISIBILITY_CELL_SPACINGS` point spacings (``spacing_m``, m) at the eye's nearest points;
+    a point up to two spacings or half a cell behind the nearest in its cell still counts as seen."""
+    out = np.zeros((len(at), len(eyes)), bool)
+    for v, eye in enumerate(eyes):
+        rel = xyz - eye
+        depth = np.linalg.norm(rel, axis=1)
+        ok = depth > 1e-9
+        near = max(float(np.percentile(depth[ok], 5)) if ok.any() else 1.0, spacing_m)
+        cell = VISIBILITY_CELL_SPACINGS * spacing_m / near
+        elev = np.arcsin(np.clip(rel[:, 2] / np.maximum(depth, 1e-12), -1.0, 1.0))
+        azim = np.arctan2(rel[:, 1], rel[:, 0])
+        rows = np.floor((azim + np.pi) / cell).astype(np.int64)
+        key = np.floor((elev + np.pi / 2) / cell).astype(np.int64) * (rows.max() + 1) + rows
+        cells, which = np.unique(key, return_inverse=True)
+        front = np.full(len(cells), np.inf)
+        np.minimum.at(front, which, depth)
+        d = depth[at]
+        out[:, v] = d <= front[which[at]] + np.maximum(2.0 * spacing_m, 0.5 * cell * d)
+    return out

@@ -4,9 +4,11 @@ The **config digest** keys resumption and the aggregate: SHA-256 of the benchmar
 weight-file path replaced by a *portable name* and the SHA-256 of the file's bytes. A portable name
 never holds an absolute path: ``houseditto/checkpoints/NAME`` for a shipped checkpoint (wherever the
 package is installed or checked out), the path relative to the repository root (the nearest folder
-above holding ``pyproject.toml``) for a file in a checkout, else the file's name. So another checkout
-of the same commit computes the same digest and resumes the committed per-scene results, and new
-weights (same path, new bytes) or new settings recompute.
+above holding ``pyproject.toml``) for a file in a checkout, else the file's name. The digest also
+holds the **source digest** (:func:`source_digest`, the bytes of the package's Python files): results
+are the code's as much as the settings'. So another checkout of the same code computes the same
+digest and resumes the committed per-scene results, and new code, new weights (same path, new
+bytes) or new settings recompute.
 """
 
 from __future__ import annotations
@@ -54,9 +56,23 @@ def _portable(value):
     return value
 
 
+def source_digest(root: str | Path | None = None) -> str:
+    """SHA-256 (hex) of the package's Python sources: every ``*.py`` under ``root`` (default: the
+    installed ``houseditto/``), by relative path and bytes, in path order (the same wherever it is
+    installed or checked out)."""
+    import houseditto
+
+    root = Path(houseditto.__file__).parent if root is None else Path(root)
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py"), key=lambda p: p.relative_to(root).as_posix()):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def portable_config(cfg) -> dict:
-    """The benchmark config as JSON-able data with weights as portable names and content digests."""
-    return {"result_format": RESULT_FORMAT, "config": _portable(asdict(cfg))}
+    """The benchmark config as JSON-able data with weights as portable names and content digests,
+    and the :func:`source_digest` of the code that runs it."""
+    return {"result_format": RESULT_FORMAT, "source": source_digest(), "config": _portable(asdict(cfg))}
 
 
 def config_digest(cfg) -> str:
@@ -98,7 +114,8 @@ def provenance(cfg, command: str, source: str, executor: str) -> dict:
     machine, command, scene source, executor and date (UTC, ISO 8601)."""
     from houseditto import __version__
 
-    return {"config_digest": config_digest(cfg), "weights": weight_digests(cfg), "commit": git_commit(),
+    return {"config_digest": config_digest(cfg), "source_digest": source_digest(), "weights": weight_digests(cfg),
+            "commit": git_commit(),
             "version": __version__, "machine": f"{platform.machine()} {platform.system()}, {os.cpu_count()} CPUs, "
             f"python {platform.python_version()}",
             "command": command, "source": source, "executor": executor,
