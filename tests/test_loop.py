@@ -114,3 +114,22 @@ def test_coverage_stop_rules_end_the_phase_and_say_why():
                                   replace(base, coverage=replace(cover, min_score=0.35)),
                                   tiles=_tiles(0.4, 0.3, calibrated=False))
     assert len(parts) == 1 and log.stop_reason == StopReason.COVERED
+
+
+def test_two_disagreeing_fits_are_settled_by_the_unaccepted_one_then_by_the_later():
+    """A tie between two accepted fits goes to the one a fit that failed acceptance agrees with."""
+    from houseditto.pipeline.loop.rounds import consensus_round
+    from houseditto.types import JointEstimate
+
+    mask = np.ones(4, bool)
+
+    def fit(axis, source="geometry"):
+        return JointEstimate("revolute", np.asarray(axis, float) / np.linalg.norm(axis), np.zeros(3), 0.5, mask, mask,
+                             source, 1.0)
+
+    right, tilted = fit([1.0, 0.0, 0.0]), fit([1.0, 0.0, 0.6])
+    cfg = ExploreConfig()
+    assert np.allclose(consensus_round([right, tilted], np.zeros(3), cfg).axis, tilted.axis)  # the later
+    witness = fit([1.0, 0.01, 0.0], "geometry, unaccepted")
+    settled = consensus_round([right, tilted], np.zeros(3), cfg, [witness])
+    assert np.rad2deg(axis_angle_error(settled.axis, right.axis)) < 1e-6

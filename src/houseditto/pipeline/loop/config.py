@@ -68,7 +68,8 @@ class ExploreConfig:
     consensus_agree_deg: float = 5.0
     """Rounds whose axis lies within this angle of the medoid axis are averaged into the part's joint (degrees)."""
     consensus_tie_decimals: int = 6
-    """Medoid costs (rad) equal to this many decimals tie; the later round then decides."""
+    """Medoid costs (rad) equal to this many decimals tie; the round closer to the fits that failed
+    acceptance, then the later round, decides."""
     max_hotspots_tried: int = 0
     """Stop after this many attempted hotspots (0: no limit)."""
     patience: int = 150

@@ -61,17 +61,21 @@ def mobile_segment(est: JointEstimate, xyz: np.ndarray, contact, cfg: ExploreCon
     return xyz[np.linalg.norm(xyz - np.asarray(contact), axis=1) < cfg.fallback_segment_m]
 
 
-def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig) -> JointEstimate:
+def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
+                    witnesses: tuple[JointEstimate, ...] | list[JointEstimate] = ()) -> JointEstimate:
     """One joint from several rounds: those whose axis lies within ``consensus_agree_deg`` of the
-    medoid axis (closest to all others; on a tie the later round) are averaged: axis = mean of the
-    sign-aligned axes, pivot = mean of their axis points nearest ``centre``. (Weighting by the motion
-    seen was worse: the largest pulls swing the part out of the cameras' view and tilt most often.)
-    Type and the other fields come from the largest-motion round."""
+    medoid axis (closest to all others) are averaged: axis = mean of the sign-aligned axes, pivot =
+    mean of their axis points nearest ``centre``. A tie (two rounds that disagree) goes to the round
+    closer to the ``witnesses`` (fits of the same part that failed acceptance: weaker evidence, but
+    evidence), then to the later round. (Weighting by the motion seen was worse: the largest pulls
+    swing the part out of the cameras' view and tilt most often.) Type and the other fields come from
+    the largest-motion round."""
     cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
-    # two rounds that disagree tie on cost: the later one decides (it started from a part already
-    # open and grasped where the estimate said; the first, largest pulls tilt most often)
-    medoid = min(zip(cost, range(len(estimates)), estimates),
-                 key=lambda c: (round(c[0], cfg.consensus_tie_decimals), -c[1]))[2]
+    support = [sum(axis_angle_error(e.axis, w.axis) for w in witnesses) for e in estimates]
+    # the later round wins the last tie: it started from a part already open and grasped where the
+    # estimate said; the first, largest pulls tilt most often
+    tie = cfg.consensus_tie_decimals
+    medoid = estimates[min(range(len(estimates)), key=lambda i: (round(cost[i], tie), round(support[i], tie), -i))]
     agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= cfg.consensus_agree_deg]
     best = max(agree, key=lambda e: e.state)
     w = np.ones(len(agree))
@@ -93,7 +97,8 @@ def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
         return None
     centre = segment.mean(axis=0).astype(np.float64)
     fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY]
-    final = consensus_round(fitted, centre, cfg) if fitted else rounds[-1].estimate
+    unaccepted = [r.estimate for r in rounds if r.estimate.source == JointSource.UNACCEPTED_FIT]
+    final = consensus_round(fitted, centre, cfg, unaccepted) if fitted else rounds[-1].estimate
     total = sum(r.estimate.state * np.sign(np.dot(r.estimate.axis, final.axis) + 1e-12) for r in rounds)
     pivot = closest_point_on_line(centre, final.pivot, final.axis) if final.joint_type == REVOLUTE else centre
     lo, hi = sorted((0.0, float(total)))
