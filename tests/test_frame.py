@@ -49,3 +49,59 @@ def test_no_floor_fixes_only_the_units_and_a_level_scan_stays_put():
     level = level_frame(_room(rng), "z")
     assert level.floor_found and np.allclose(level.rotation, np.eye(3), atol=1e-3)
     assert abs(level.translation[2]) < 1e-3
+
+
+def test_a_real_style_scan_gives_the_map_and_hotspots_of_its_clean_twin(tmp_path, object_scene_factory):
+    """A simulated cabinet scan written as a user's sensor would (tilted 3°, offset, millimetres, y up,
+    NaN rows; a big-endian PLY and a binary_compressed PCD) maps back onto the clean z-up scan within
+    half a millimetre, and its affordance map and hotspots are the clean scan's up to the map's own
+    sampling noise (the clean scan mapped with another sampling seed): a millimetre moves some points
+    across the map's voxels, and the points each block samples change with them."""
+    from dataclasses import replace
+
+    from scipy.spatial import cKDTree
+
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.pipeline.affordance_map import predict_affordance
+    from houseditto.pipeline.hotspots import find_hotspots
+    from houseditto.pipeline.system import SystemConfig, load_affordance
+    from houseditto.sim.robot import SimRobot
+    from scan_fixtures import packed_rgb, pcd_bytes, ply_bytes, vertex_element
+
+    cfg = SystemConfig()
+    with SimRobot(load_scene(object_scene_factory("base_cabinet", 0)), cfg.scan, cfg.observe) as robot:
+        clean = robot.scan()
+    model = load_affordance(cfg.affordance_weights)
+
+    def mapped(scan, seed=0):
+        scores = predict_affordance(model, scan, replace(cfg.block, seed=seed))
+        eyes = np.asarray([[*scan.xyz[:, :2].mean(axis=0), 1.2]])
+        return scores, np.array([h.point for h in find_hotspots(scan.xyz, scores, eyes, cfg.explore.nms)])
+
+    def near(a, b) -> float:
+        """Fraction of the hotspots ``b`` within 3 cm of one of ``a``."""
+        return float(np.mean(cKDTree(a).query(b)[0] < 0.03))
+
+    want_scores, want = mapped(clean)
+    noise_scores, noise = mapped(clean, seed=1)
+    noise_diff, noise_near = np.abs(noise_scores - want_scores).mean(), near(want, noise)
+    tilt, offset = _tilt(3.0), np.array([0.5, -1.0, 1.3])
+    sensor = from_z_up((clean.xyz.astype(np.float64) @ tilt.T + offset) * 1000.0, "y")
+    xyz = np.concatenate([sensor[:500], np.full((40, 3), np.nan), sensor[500:]])
+    rgb = np.round(np.concatenate([clean.rgb[:500], np.zeros((40, 3)), clean.rgb[500:]]) * 255).astype(np.uint8)
+    (tmp_path / "scan.ply").write_bytes(ply_bytes([vertex_element(xyz, rgb, "double")], "binary_big_endian"))
+    (tmp_path / "scan.pcd").write_bytes(pcd_bytes([("x", "F", 4, xyz[:, 0]), ("y", "F", 4, xyz[:, 1]),
+                                                   ("z", "F", 4, xyz[:, 2]), ("rgb", "F", 4, packed_rgb(rgb))],
+                                                  "binary_compressed"))
+    for name in ("scan.ply", "scan.pcd"):
+        scan, frame = load_levelled_scan(tmp_path / name, "y")
+        assert len(scan) == len(clean) and frame.floor_found and frame.scale == pytest.approx(1e-3)
+
+        def to_world(p, frame=frame):
+            return (to_z_up(frame.to_input(p), "y") / 1000.0 - offset) @ tilt  # the sensor's frame → world
+
+        assert np.abs(to_world(scan.xyz) - clean.xyz).max() < 5e-4
+        scores, got = mapped(scan)
+        assert np.abs(scores - want_scores).mean() <= 1.5 * noise_diff, name
+        assert abs(len(got) - len(want)) <= max(3, 2 * abs(len(noise) - len(want))), name
+        assert near(want, to_world(got)) >= noise_near - 0.1, name
