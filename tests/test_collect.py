@@ -104,13 +104,16 @@ def test_a_broken_scene_is_logged_and_skipped(dataset, tmp_path, monkeypatch):
     assert failure["seed"] == seeds[0] and ".urdf: not valid XML" in failure["error"]
 
 
-@pytest.mark.slow
 def test_ray_executor_writes_the_same_shards(dataset, tmp_path):
-    """The same command scales out: the Ray executor produces the same manifest (needs the [ray] extra)."""
-    pytest.importorskip("ray")
+    """The same command scales out: on a local Ray instance the Ray executor produces the local pool's
+    manifest (the [ray] extra, part of the test extras)."""
+    ray = pytest.importorskip("ray")
     root, seeds, full = dataset
     _copy_scenes(root, tmp_path, seeds[1:])
-    manifest = collect(tmp_path, "train", seeds, TINY, executor="ray", progress=False)
+    try:
+        manifest = collect(tmp_path, "train", seeds, TINY, executor="ray", progress=False)
+    finally:
+        ray.shutdown()
     assert manifest == full
 
 
