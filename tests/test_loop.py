@@ -117,7 +117,8 @@ def test_coverage_stop_rules_end_the_phase_and_say_why():
 
 
 def test_two_disagreeing_fits_are_settled_by_the_unaccepted_one_then_by_the_later():
-    """A tie between two accepted fits goes to the one a fit that failed acceptance agrees with."""
+    """A tie between two accepted fits goes to the one a fit that failed acceptance agrees with; a
+    witness that agrees with neither leaves it to the later round."""
     from houseditto.pipeline.loop.rounds import consensus_round
     from houseditto.types import JointEstimate
 
@@ -133,3 +134,5 @@ def test_two_disagreeing_fits_are_settled_by_the_unaccepted_one_then_by_the_late
     witness = fit([1.0, 0.01, 0.0], "geometry, unaccepted")
     settled = consensus_round([right, tilted], np.zeros(3), cfg, [witness])
     assert np.rad2deg(axis_angle_error(settled.axis, right.axis)) < 1e-6
+    far = fit([0.0, 1.0, 0.2], "geometry, unaccepted")  # agrees with neither: the later round again
+    assert np.allclose(consensus_round([right, tilted], np.zeros(3), cfg, [far]).axis, tilted.axis)

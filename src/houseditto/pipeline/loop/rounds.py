@@ -66,16 +66,18 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
     """One joint from several rounds: those whose axis lies within ``consensus_agree_deg`` of the
     medoid axis (closest to all others) are averaged: axis = mean of the sign-aligned axes, pivot =
     mean of their axis points nearest ``centre``. A tie (two rounds that disagree) goes to the round
-    closer to the ``witnesses`` (fits of the same part that failed acceptance: weaker evidence, but
-    evidence), then to the later round. (Weighting by the motion seen was worse: the largest pulls
+    more of the ``witnesses`` agree with (within ``consensus_agree_deg``: fits of the same part that
+    failed acceptance, weaker evidence but evidence; a witness far from both says nothing), then to
+    the later round. (Weighting by the motion seen was worse: the largest pulls
     swing the part out of the cameras' view and tilt most often.) Type and the other fields come from
     the largest-motion round."""
     cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
-    support = [sum(axis_angle_error(e.axis, w.axis) for w in witnesses) for e in estimates]
+    agree_rad = np.deg2rad(cfg.consensus_agree_deg)
+    support = [sum(axis_angle_error(e.axis, w.axis) <= agree_rad for w in witnesses) for e in estimates]
     # the later round wins the last tie: it started from a part already open and grasped where the
     # estimate said; the first, largest pulls tilt most often
     tie = cfg.consensus_tie_decimals
-    medoid = estimates[min(range(len(estimates)), key=lambda i: (round(cost[i], tie), round(support[i], tie), -i))]
+    medoid = estimates[min(range(len(estimates)), key=lambda i: (round(cost[i], tie), -support[i], -i))]
     agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= cfg.consensus_agree_deg]
     best = max(agree, key=lambda e: e.state)
     w = np.ones(len(agree))
