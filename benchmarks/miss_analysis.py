@@ -28,38 +28,19 @@ from pathlib import Path
 
 import numpy as np
 
+from houseditto.eval.recording import RecordingRobot
 from houseditto.io_utils import atomic_write_json, atomic_write_text
 
 REASONS = ("few points", "no candidate", "not tried", "tried, never moved", "moved, not found")
 
 
-class _TracingRobot:
-    """A simulated robot that records, per try (ended by ``reset``), its grasp point and every pull's
-    joint change (truth, read beside the system)."""
-
-    def __init__(self, robot):
-        self.robot, self.tries = robot, []
-        self._new = True
-
-    def observe(self, centre, normal):
-        return self.robot.observe(centre, normal)
+class _TracingRobot(RecordingRobot):
+    """The benchmark's recording robot (per try, ended by ``reset``: every pull's joint truth), also
+    keeping each pull's grasp point."""
 
     def pull(self, point, normal, direction, distance_m):
-        if self._new:
-            self.tries.append({"point": np.asarray(point, float), "moved": np.zeros(len(self.robot.world.joints))})
-            self._new = False
-        q0 = self.robot.world.joint_positions()
-        obs = self.robot.pull(point, normal, direction, distance_m)
-        t = self.tries[-1]
-        t["moved"] = np.maximum(t["moved"], np.abs(self.robot.world.joint_positions() - q0))
-        return obs
-
-    def reset(self):
-        self.robot.reset()
-        self._new = True
-
-    def __getattr__(self, name):
-        return getattr(self.robot, name)
+        self.episodes[-1].setdefault("points", []).append(np.asarray(point, np.float64))
+        return super().pull(point, normal, direction, distance_m)
 
 
 def analyse_scene(scene_dir: str) -> dict:
@@ -96,14 +77,16 @@ def analyse_scene(scene_dir: str) -> dict:
         robot = _TracingRobot(sim)
         parts, log = explore_hotspots(robot, hotspots, load_estimator(cfg), cfg.explore, False, tiles, ranker)
         joints = sim.world.joints
+    tries = [{"point": e["points"][0], "moved": np.max([np.abs(d) for _, d in e["pulls"]], axis=0)}
+             for e in robot.episodes if e["pulls"]]
     label = scan.truth.part_index
     tree = cKDTree(scan.xyz)
 
     def labels_at(points) -> list[int]:
         return [int(v) for v in label[tree.query(np.reshape(points, (-1, 3)))[1]]] if len(points) else []
 
-    on_part = labels_at([t["point"] for t in robot.tries])
-    n_hot = len(robot.tries) - log.coverage_tried
+    on_part = labels_at([t["point"] for t in tries])
+    n_hot = len(tries) - log.coverage_tried
     found = set(evaluate_scene(parts, scan.xyz, scan.truth)["found"])
     thresh = thresholds(joints)
     grasp_labels = labels_at([g.point for t in tiles for g in t.grasps])
@@ -111,7 +94,7 @@ def analyse_scene(scene_dir: str) -> dict:
     rows = []
     for j, joint in enumerate(joints):
         tried_here = [k for k, p in enumerate(on_part) if p == j]
-        moved_by = [k for k, t in enumerate(robot.tries) if t["moved"][j] > thresh[j]]
+        moved_by = [k for k, t in enumerate(tries) if t["moved"][j] > thresh[j]]
         row = {"name": joint.name, "joint_type": joint.joint_type, "category": joint.category,
                "scan_points": int((label == j).sum()),
                "hotspots": hotspot_labels.count(j),
@@ -121,7 +104,7 @@ def analyse_scene(scene_dir: str) -> dict:
                "moved_by_tries": len(moved_by), "found": j in found}
         rows.append(row)
     return {"scene": Path(scene_dir).name, "scan_points": len(scan), "movable_fraction": float((label >= 0).mean()),
-            "tries": len(robot.tries), "coverage_tries": log.coverage_tried, "stop_reason": str(log.stop_reason),
+            "tries": len(tries), "coverage_tries": log.coverage_tried, "stop_reason": str(log.stop_reason),
             "tries_on_static": sum(p < 0 for p in on_part), "parts": rows}
 
 
