@@ -177,12 +177,11 @@ def main(argv=None) -> int:
                 if f.exists() and json.loads(f.read_text()).get("digest") == digest:
                     continue
                 jobs.append((v, str(s), str(f)))
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
         from tqdm import tqdm
 
-        with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")) as pool:
+        from houseditto.workers import worker_pool
+
+        with worker_pool(args.workers) as pool:
             for line in tqdm(pool.map(run_one, jobs), total=len(jobs), desc="generalisation", unit="run"):
                 tqdm.write(line)
     print(report(out, variants))

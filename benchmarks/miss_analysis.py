@@ -168,12 +168,11 @@ def main(argv=None) -> int:
         return 2
     jobs = [(str(s), str(out / "scenes" / f"{s.name}.json")) for s in scenes
             if not (out / "scenes" / f"{s.name}.json").exists()]
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
     from tqdm import tqdm
 
-    with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")) as pool:
+    from houseditto.workers import worker_pool
+
+    with worker_pool(args.workers) as pool:
         for line in tqdm(pool.map(_job, jobs), total=len(jobs), desc="miss analysis", unit="scene"):
             tqdm.write(line)
     print(report(out, args.min_points))

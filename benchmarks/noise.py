@@ -153,12 +153,11 @@ def main(argv=None) -> int:
                 for c in CONDITIONS for s in scenes]
         jobs = [j for j in jobs if not (Path(j[2]).exists()
                                         and json.loads(Path(j[2]).read_text()).get("digest") == digest(j[0]))]
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
         from tqdm import tqdm
 
-        with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")) as pool:
+        from houseditto.workers import worker_pool
+
+        with worker_pool(args.workers) as pool:
             for line in tqdm(pool.map(run_one, jobs), total=len(jobs), desc="noise", unit="run"):
                 tqdm.write(line)
     print(report(out))

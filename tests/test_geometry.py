@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, point_line_distance
-from houseditto.geometry import estimate_normals, icp, kabsch, screw_from_motion
+from houseditto.geometry import estimate_normals, icp, icp_starts, kabsch, screw_from_motion
 
 
 def _slab(rng, n=3000):
@@ -28,6 +28,55 @@ def test_kabsch_recovers_exact_motion():
     r_est, t_est = kabsch(src, src @ r.T + t)
     np.testing.assert_allclose(r_est, r, atol=1e-10)
     np.testing.assert_allclose(t_est, t, atol=1e-10)
+
+
+def test_batched_kabsch_is_each_rows_kabsch():
+    rng = np.random.default_rng(3)
+    src, dst, w = rng.normal(size=(4, 30, 3)), rng.normal(size=(4, 30, 3)), rng.uniform(0.1, 1, (4, 30))
+    r, t = kabsch(src, dst, w)
+    for i in range(4):
+        r_i, t_i = kabsch(src[i], dst[i], w[i])
+        np.testing.assert_allclose(r[i], r_i, atol=1e-12)
+        np.testing.assert_allclose(t[i], t_i, atol=1e-12)
+        assert np.linalg.det(r[i]) == pytest.approx(1.0)
+
+
+def _icp_one_start(src, dst, r, t, iterations, tol_m, anchor, rotate, trim=0.2):
+    """Trimmed anchored ICP from one start, written plainly (per-iteration Kabsch on the kept pairs)."""
+    from scipy.spatial import cKDTree
+
+    tree, keep_n, prev, it = cKDTree(dst), int(len(src) * (1 - trim)), np.inf, 0
+    for it in range(1, iterations + 1):  # noqa: B007 - the count is compared
+        dist, idx = tree.query(src @ r.T + t)
+        order = np.argsort(dist)[:keep_n]
+        a, b = np.vstack([src[order], anchor[0]]), np.vstack([dst[idx[order]], anchor[1]])
+        w = np.append(np.ones(keep_n), anchor[2] / (1 - anchor[2]) * keep_n)
+        if rotate:
+            r, t = kabsch(a, b, w)
+        else:
+            t = (w / w.sum()) @ (b - a @ r.T)
+        err = np.sqrt(np.mean(dist[order] ** 2))
+        if abs(prev - err) < tol_m:
+            break
+        prev = err
+    return r, t, it
+
+
+def test_icp_from_many_starts_at_once_is_icp_from_each():
+    """The batched multi-start ICP stops each start when it converges, as ICP from that start alone."""
+    rng = np.random.default_rng(4)
+    before, after = _slab(rng, 800), _slab(rng, 800) @ Rotation.from_rotvec([0, 0, 0.4]).as_matrix().T
+    starts = [(Rotation.from_rotvec(v).as_matrix(), rng.normal(0, 0.05, 3))
+              for v in ([0, 0, 0], [0, 0, 0.3], [0.2, 0, -0.5], [0, 0, 1.6])]
+    anchor = (before[0], after[0], 0.1)
+    for rotate in (True, False):
+        batched = icp_starts(before, after, starts, iterations=40, tol_m=1e-4, anchor=anchor, rotate=rotate)
+        assert len({f.iterations for f in batched}) > 1  # the starts converge at different iterations
+        for (r0, t0), fit in zip(starts, batched):
+            r, t, its = _icp_one_start(before, after, r0, t0, 40, 1e-4, anchor, rotate)
+            assert fit.iterations == its
+            np.testing.assert_allclose(fit.rotation, r, atol=1e-9)
+            np.testing.assert_allclose(fit.translation, t, atol=1e-9)
 
 
 def test_screw_of_a_hinge_rotation():

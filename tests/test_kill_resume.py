@@ -95,3 +95,41 @@ def test_a_killed_run_leaves_no_output_and_its_rerun_matches_a_straight_run(obje
     assert not list(tmp_path.glob(".killed.partial-*"))  # the killed run's stage is cleared
     assert main(["--quiet", *argv, "--out", str(tmp_path / "straight")]) == 0
     assert golden_files.rounded_outputs(out) == golden_files.rounded_outputs(tmp_path / "straight")
+
+
+POOL_PARENT = """
+import os, time
+from houseditto.workers import worker_pool
+if __name__ == "__main__":
+    pool = worker_pool(1)
+    print(pool.submit(os.getpid).result(), flush=True)
+    pool.submit(time.sleep, 120)
+    time.sleep(120)
+"""
+
+
+def _running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (a zombie, dead but not yet reaped, is not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+
+
+def test_pool_workers_end_when_their_parent_is_killed(tmp_path):
+    """A worker busy with a job does not outlive its SIGKILLed parent (it would go on writing results)."""
+    import pytest
+
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("needs /proc")
+    script = tmp_path / "parent.py"
+    script.write_text(POOL_PARENT)
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    worker = int(proc.stdout.readline())
+    assert _running(worker)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    t0 = time.monotonic()
+    while _running(worker) and time.monotonic() - t0 < 30:
+        time.sleep(0.1)
+    assert not _running(worker)

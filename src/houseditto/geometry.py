@@ -13,15 +13,23 @@ from houseditto.conventions import PRISMATIC, REVOLUTE
 
 
 def kabsch(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares rotation (3, 3) and translation (3,) mapping ``src`` (M, 3) onto ``dst`` (M, 3)."""
-    w = np.ones(len(src)) if weights is None else np.asarray(weights, dtype=np.float64)
-    w = w / w.sum()
-    cs, cd = w @ src, w @ dst
-    h = (src - cs).T @ ((dst - cd) * w[:, None])
+    """Weighted least-squares rotation (3, 3) and translation (3,) mapping ``src`` (M, 3) onto ``dst``
+    (M, 3); batched, ``src`` and ``dst`` (S, M, 3) and ``weights`` (M,) or (S, M) give (S, 3, 3) and (S, 3)."""
+    src, dst = np.asarray(src, dtype=np.float64), np.asarray(dst, dtype=np.float64)
+    one = src.ndim == 2
+    src, dst = (src[None], dst[None]) if one else (src, dst)
+    w = np.ones(src.shape[:2]) if weights is None else np.broadcast_to(np.asarray(weights, dtype=np.float64),
+                                                                       src.shape[:2])
+    w = w / w.sum(axis=1, keepdims=True)
+    cs, cd = np.einsum("sk,ski->si", w, src), np.einsum("sk,ski->si", w, dst)
+    h = np.einsum("ski,skj->sij", src - cs[:, None], (dst - cd[:, None]) * w[:, :, None])
     u, _, vt = np.linalg.svd(h)
-    s = np.diag([1.0, 1.0, np.sign(np.linalg.det(vt.T @ u.T))])
-    r = vt.T @ s @ u.T
-    return r, cd - r @ cs
+    v, ut = np.swapaxes(vt, 1, 2), np.swapaxes(u, 1, 2)
+    flip = np.ones((len(h), 3))
+    flip[:, 2] = np.sign(np.linalg.det(v @ ut))
+    r = v @ (flip[:, :, None] * ut)
+    t = cd - np.einsum("sij,sj->si", r, cs)
+    return (r[0], t[0]) if one else (r, t)
 
 
 @dataclass(frozen=True)
@@ -47,36 +55,57 @@ def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: 
     ``rotate=False`` keeps ``init_r`` and fits the translation alone (a prismatic hypothesis: Kabsch
     on the pairs of a flat symmetric panel can jump to the 180° flip that maps it onto itself).
     """
+    r = np.eye(3) if init_r is None else np.asarray(init_r, dtype=np.float64)
+    t = np.zeros(3) if init_t is None else np.asarray(init_t, dtype=np.float64)
+    return icp_starts(src, dst, [(r, t)], iterations, trim, inlier_m, tol_m, anchor, tree, rotate)[0]
+
+
+def icp_starts(src: np.ndarray, dst: np.ndarray, starts, iterations: int = 50, trim: float = 0.2,
+               inlier_m: float = 0.01, tol_m: float = 1e-6, anchor: tuple | None = None, tree=None,
+               rotate: bool = True) -> list[IcpResult]:
+    """:func:`icp` from each of ``starts`` (a sequence of ``(R (3, 3), t (3,))``) at once: one k-d tree
+    query and one batched Kabsch per iteration for all the starts still moving (a start stops when its
+    error changes by less than ``tol_m``, as :func:`icp` alone would). Same arguments as :func:`icp`;
+    one :class:`IcpResult` per start, in order."""
     from scipy.spatial import cKDTree
 
     src = np.asarray(src, dtype=np.float64)
     dst = np.asarray(dst, dtype=np.float64)
     tree = cKDTree(dst) if tree is None else tree
-    r = np.eye(3) if init_r is None else np.asarray(init_r, dtype=np.float64)
-    t = np.zeros(3) if init_t is None else np.asarray(init_t, dtype=np.float64)
+    r = np.array([np.asarray(m[0], dtype=np.float64) for m in starts]).reshape(-1, 3, 3)
+    t = np.array([np.asarray(m[1], dtype=np.float64) for m in starts]).reshape(-1, 3)
     keep_n = max(3, int(len(src) * (1.0 - trim)))
-    prev, it = np.inf, 0
-    for it in range(1, iterations + 1):  # noqa: B007 - the count is reported
-        moved = src @ r.T + t
-        dist, idx = tree.query(moved)
-        order = np.argpartition(dist, keep_n - 1)[:keep_n]
-        a, b = src[order], dst[idx[order]]
-        w = np.ones(len(a))
-        if anchor is not None:
-            a = np.vstack([a, anchor[0]])
-            b = np.vstack([b, anchor[1]])
-            w = np.append(w, anchor[2] / (1.0 - anchor[2]) * len(w))
-        if rotate:
-            r, t = kabsch(a, b, w)
-        else:
-            t = (w / w.sum()) @ (b - a @ r.T)
-        err = float(np.sqrt(np.mean(dist[order] ** 2)))
-        if abs(prev - err) < tol_m:
+    n_starts = len(r)
+    prev, its = np.full(n_starts, np.inf), np.zeros(n_starts, int)
+    active = np.arange(n_starts)
+    for _ in range(iterations):
+        if len(active) == 0:
             break
-        prev = err
-    dist, _ = tree.query(src @ r.T + t)
-    kept = np.sort(dist)[:keep_n]
-    return IcpResult(r, t, float(np.sqrt(np.mean(kept**2))), float(np.mean(dist < inlier_m)), it)
+        its[active] += 1
+        moved = np.einsum("nj,sij->sni", src, r[active]) + t[active, None]
+        dist, idx = tree.query(moved.reshape(-1, 3))
+        dist, idx = dist.reshape(len(active), -1), idx.reshape(len(active), -1)
+        order = np.argpartition(dist, keep_n - 1, axis=1)[:, :keep_n]
+        kept = np.take_along_axis(dist, order, axis=1)
+        a, b = src[order], dst[np.take_along_axis(idx, order, axis=1)]
+        w = np.ones(keep_n)
+        if anchor is not None:
+            a = np.concatenate([a, np.broadcast_to(anchor[0], (len(active), 1, 3))], axis=1)
+            b = np.concatenate([b, np.broadcast_to(anchor[1], (len(active), 1, 3))], axis=1)
+            w = np.append(w, anchor[2] / (1.0 - anchor[2]) * keep_n)
+        if rotate:
+            r[active], t[active] = kabsch(a, b, w)
+        else:
+            t[active] = np.einsum("k,ski->si", w / w.sum(), b - np.einsum("skj,sij->ski", a, r[active]))
+        err = np.sqrt(np.mean(kept**2, axis=1))
+        moving = np.abs(prev[active] - err) >= tol_m
+        prev[active] = err
+        active = active[moving]
+    dist = tree.query(np.einsum("nj,sij->sni", src, r) + t[:, None])[0]
+    kept = np.partition(dist, keep_n - 1, axis=1)[:, :keep_n]
+    rmse = np.sqrt(np.mean(kept**2, axis=1))
+    inliers = np.mean(dist < inlier_m, axis=1)
+    return [IcpResult(r[i], t[i], float(rmse[i]), float(inliers[i]), int(its[i])) for i in range(n_starts)]
 
 
 def motion_starts(src: np.ndarray, contact_before, contact_after, angles_deg=(0.0, 20.0, 45.0, 70.0, 95.0),

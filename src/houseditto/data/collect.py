@@ -82,13 +82,14 @@ def _local(job: Callable, root: str, seeds: list[int], cfg, workers: int) -> Ite
         for s in seeds:
             yield job(root, s, cfg)
         return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
+
+    from houseditto.workers import worker_pool
 
     pending = list(seeds)
     while pending:
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        with worker_pool(workers) as pool:
             futures = {pool.submit(job, root, s, cfg): s for s in pending}
             try:
                 for fut in as_completed(futures):

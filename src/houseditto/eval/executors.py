@@ -48,10 +48,11 @@ def run_jobs(fn: Callable, jobs: list[tuple], cfg: ExecutorConfig) -> Iterator[t
 
 
 def _pool(fn: Callable, jobs: list[tuple], workers: int) -> Iterator[tuple[int, dict]]:
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
+    from concurrent.futures import as_completed
 
-    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
+    from houseditto.workers import worker_pool
+
+    with worker_pool(min(workers, len(jobs))) as pool:
         futures = {pool.submit(fn, *args, True): k for k, args in enumerate(jobs)}
         for fut in as_completed(futures):
             yield futures[fut], fut.result()

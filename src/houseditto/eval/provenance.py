@@ -13,6 +13,7 @@ bytes) or new settings recompute.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -58,11 +59,19 @@ def _portable(value):
 
 def source_digest(root: str | Path | None = None) -> str:
     """SHA-256 (hex) of the package's Python sources: every ``*.py`` under ``root`` (default: the
-    installed ``houseditto/``), by relative path and bytes, in path order (the same wherever it is
-    installed or checked out)."""
+    installed ``houseditto/``, read once per process — the code this process runs), by relative path
+    and bytes, in path order (the same wherever it is installed or checked out)."""
+    return _installed_source_digest() if root is None else _tree_digest(Path(root))
+
+
+@functools.cache
+def _installed_source_digest() -> str:
     import houseditto
 
-    root = Path(houseditto.__file__).parent if root is None else Path(root)
+    return _tree_digest(Path(houseditto.__file__).parent)
+
+
+def _tree_digest(root: Path) -> str:
     h = hashlib.sha256()
     for f in sorted(root.rglob("*.py"), key=lambda p: p.relative_to(root).as_posix()):
         h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")

@@ -17,7 +17,8 @@ def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig):
     """``score(R, t)``: the fraction of (up to ``score_samples`` evenly spaced) before points within
     ``reach_m`` of the contact ``c0`` (3,), off the floor, that the motion carries onto the after cloud
     (within ``inlier_m``) *and* that staying put explains worse (by ``margin_m``) — how much of the
-    scene the motion accounts for as a moving part."""
+    scene the motion accounts for as a moving part. Batched: ``R`` (S, 3, 3) and ``t`` (S, 3) give
+    the (S,) scores, in one k-d tree query."""
     from scipy.spatial import cKDTree
 
     near = b[(np.linalg.norm(b - c0, axis=1) < cfg.reach_m) & off_floor(b, cfg)]
@@ -25,11 +26,17 @@ def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig):
     tree = cKDTree(a)
     d_still = tree.query(pts, distance_upper_bound=cfg.clip_m)[0]
 
-    def score(r, t) -> float:
+    def score(r, t):
+        r, t = np.asarray(r, dtype=np.float64), np.asarray(t, dtype=np.float64)
+        one = r.ndim == 2
+        r, t = r.reshape(-1, SPACE_DIM, SPACE_DIM), t.reshape(-1, SPACE_DIM)
         if len(pts) == 0:
-            return 0.0
-        d = tree.query(pts @ r.T + t, distance_upper_bound=cfg.clip_m)[0]
-        return float(np.mean((d < cfg.inlier_m) & (d + cfg.margin_m < d_still)))
+            out = np.zeros(len(r))
+        else:
+            moved = np.einsum("nj,sij->sni", pts, r) + t[:, None]
+            d = tree.query(moved.reshape(-1, SPACE_DIM), distance_upper_bound=cfg.clip_m)[0].reshape(len(r), -1)
+            out = np.mean((d < cfg.inlier_m) & (d + cfg.margin_m < d_still), axis=1)
+        return float(out[0]) if one else out
 
     return score
 
@@ -51,17 +58,20 @@ def _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg: GeometryConfig, ancho
     near-ties (``start_tie``) going to the smaller rotation."""
     from scipy.spatial import cKDTree
 
-    from houseditto.geometry import icp, motion_starts, rotation_angle
+    from houseditto.geometry import icp, icp_starts, motion_starts, rotation_angle
 
     src = b[mb][_evenly(int(mb.sum()), cfg.start_samples)]
     tree = cKDTree(a[ma])
-    motions = [(np.eye(SPACE_DIM), icp(src, a[ma], np.eye(SPACE_DIM), c1 - c0, iterations=cfg.start_iterations,
-                               inlier_m=cfg.inlier_m, anchor=anchor, tree=tree, rotate=False).translation)]
-    for r0, t0 in motion_starts(src, c0, c1, cfg.start_angles_deg, extra_starts):
-        f = icp(src, a[ma], r0, t0, iterations=cfg.start_iterations, inlier_m=cfg.inlier_m, anchor=anchor, tree=tree)
-        motions += [(r0, t0), (f.rotation, f.translation)]
+    slide = icp(src, a[ma], np.eye(SPACE_DIM), c1 - c0, iterations=cfg.start_iterations, inlier_m=cfg.inlier_m,
+                anchor=anchor, tree=tree, rotate=False)
+    starts = motion_starts(src, c0, c1, cfg.start_angles_deg, extra_starts)
+    fits = icp_starts(src, a[ma], starts, iterations=cfg.start_iterations, inlier_m=cfg.inlier_m, anchor=anchor,
+                      tree=tree)
+    motions = [(np.eye(SPACE_DIM), slide.translation)]
+    for start, f in zip(starts, fits):
+        motions += [start, (f.rotation, f.translation)]
     motions = [m for m in motions if rotation_angle(m[0]) <= np.deg2rad(cfg.max_rotation_deg)]
-    scores = [score(r, t) for r, t in motions]
+    scores = score(np.array([m[0] for m in motions]), np.array([m[1] for m in motions]))
     top = max(scores)
     return min((m for m, s in zip(motions, scores) if s >= top - cfg.start_tie), key=lambda m: rotation_angle(m[0]))
 
