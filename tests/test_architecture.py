@@ -12,7 +12,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "houseditto"
 
 LAYERS = {  # a module may import modules of its own layer or lower ones, never a higher one
-    0: ("conventions", "types", "robot", "errors", "io_utils", "outputs", "logs", "geometry", "scan_io"),
+    0: ("conventions", "types", "robot", "errors", "io_utils", "outputs", "logs", "geometry", "scan_io",
+        "workers"),
     1: ("sim", "assets", "models", "weights", "validation_source"),
     2: ("pipeline",),
     3: ("export", "viz"),
