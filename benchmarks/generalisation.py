@@ -51,7 +51,7 @@ def _variants() -> dict[str, SystemConfig]:
                                      verifier_weights=packaged("verifier_apartments.pt"),
                                      explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-colour-removal": replace(base, affordance_weights=packaged("affordance_broad_colour.pt")),
-        "verifier-broad-v1": replace(base, verifier_weights=packaged("verifier_broad_v1.pt")),
+        "verifier-normals": replace(base, verifier_weights=packaged("verifier_normals.pt")),
         "apartment-weights-no-coverage": replace(
             base, affordance_weights=packaged("affordance_apartments.pt"),
             verifier_weights=packaged("verifier_apartments.pt"),
