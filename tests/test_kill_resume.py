@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 COLLECT = """
 import sys
@@ -118,8 +119,6 @@ def _running(pid: int) -> bool:
 
 def test_pool_workers_end_when_their_parent_is_killed(tmp_path):
     """A worker busy with a job does not outlive its SIGKILLed parent (it would go on writing results)."""
-    import pytest
-
     if not Path("/proc/self/stat").exists():
         pytest.skip("needs /proc")
     script = tmp_path / "parent.py"
