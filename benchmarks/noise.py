@@ -1,13 +1,17 @@
 """Sensor-noise study: the whole system under each kind of sensor error, against the noiseless run.
 
     python benchmarks/noise.py --scenes-dir VALSET --scenes-dir VALAPTS --out results/noise
+    python benchmarks/noise.py --scenes-dir VALSET --scene VALAPTS/val_3 --out results/noise   # a subset
 
-For every scene folder under each ``--scenes-dir`` and every condition of :data:`CONDITIONS` (a
-:class:`~houseditto.sim.camera.SensorNoise` applied to every render of the scan and of every
-observation; the system itself is the shipped one and knows nothing of it): ``houseditto run``'s loop
-(:func:`houseditto.app.run_scene`), scored against the scene's joints. One JSON per (condition, scene)
-under ``OUT/scenes/CONDITION/``, stamped with a digest of the system and the condition (a rerun skips
-what is done with the same digest; ``--report-only`` rebuilds the table).
+For every scene folder under each ``--scenes-dir`` (and each ``--scene``) and every condition of
+:data:`CONDITIONS` (a named sensor model of :data:`houseditto.sim.camera.NOISE_MODELS` applied to
+every render of the scan and of every observation, as ``houseditto run --noise NAME`` and ``houseditto
+eval --noise NAME`` do; the system itself is the shipped one and knows nothing of it): ``houseditto
+run``'s loop (:func:`houseditto.app.run_scene`), scored against the scene's joints. One JSON per
+(condition, scene) under ``OUT/scenes/CONDITION/``, stamped with the config digest of the system with
+that sensor model (a rerun skips what is done with the same digest; ``--report-only`` rebuilds the
+table). Jobs run scene by scene, every condition of a scene before the next scene, so a run stopped
+part-way leaves whole scenes to compare at equal N.
 
 Numbers per condition, pooled over scenes (95% bootstrap intervals over scenes): *parts found* = true
 movable parts matched / true parts, and as a fraction of the noiseless run's; revolute and prismatic
@@ -27,32 +31,38 @@ import numpy as np
 
 from houseditto.eval.bootstrap import SceneBootstrap
 from houseditto.io_utils import atomic_write_json, atomic_write_text
-from houseditto.sim.camera import SensorNoise
 
-CONDITIONS: dict[str, SensorNoise | None] = {
-    "none": None,
-    "depth 2 mm": SensorNoise(depth_sigma_m=0.002, missing_fraction=0.0, pose_sigma_m=0.0, pose_sigma_deg=0.0),
-    "depth 5 mm": SensorNoise(depth_sigma_m=0.005, missing_fraction=0.0, pose_sigma_m=0.0, pose_sigma_deg=0.0),
-    "depth 10 mm": SensorNoise(depth_sigma_m=0.010, missing_fraction=0.0, pose_sigma_m=0.0, pose_sigma_deg=0.0),
-    "10% dropped": SensorNoise(depth_sigma_m=0.0, missing_fraction=0.10, pose_sigma_m=0.0, pose_sigma_deg=0.0),
-    "pose 1 cm / 1°": SensorNoise(depth_sigma_m=0.0, missing_fraction=0.0, pose_sigma_m=0.01, pose_sigma_deg=1.0),
+CONDITIONS: dict[str, str] = {
+    "none": "",
+    "depth 2 mm": "depth-2mm",
+    "depth 5 mm": "depth-5mm",
+    "depth 10 mm": "depth-10mm",
+    "10% dropped": "dropped-10pct",
+    "pose 1 cm / 1°": "pose-1cm-1deg",
 }
-"""Each condition's sensor model (depth σ at 1 m range, growing with range²; pixels dropped; camera pose
-error σ per axis and in orientation)."""
+"""Each condition's sensor model, by its name in :data:`houseditto.sim.camera.NOISE_MODELS` (depth σ
+at 1 m range, growing with range²; pixels dropped; camera pose error σ per axis and in orientation;
+``""``: exact renders)."""
 
 
 def _slug(name: str) -> str:
     return "".join(c if c.isalnum() else "-" for c in name).strip("-")
 
 
-def digest(condition: str) -> str:
-    """The shipped system's config digest (weights by content) and the condition's sensor model."""
-    import hashlib
+def _config(condition: str):
+    from dataclasses import replace
 
     from houseditto.app import DEFAULT
+
+    return replace(DEFAULT, noise=CONDITIONS[condition])
+
+
+def digest(condition: str) -> str:
+    """The config digest (settings, weights by content, the package's code) of the shipped system with
+    the condition's sensor model."""
     from houseditto.eval.provenance import config_digest
 
-    return hashlib.sha256(f"{config_digest(DEFAULT)} {CONDITIONS[condition]!r}".encode()).hexdigest()
+    return config_digest(_config(condition))
 
 
 def run_one(job: tuple[str, str, str]) -> str:
@@ -61,12 +71,12 @@ def run_one(job: tuple[str, str, str]) -> str:
 
     import torch
 
-    from houseditto.app import DEFAULT, run_scene
+    from houseditto.app import run_scene
 
     torch.set_num_threads(1)
     condition, scene, out_file = job
     with tempfile.TemporaryDirectory() as tmp:
-        summary = run_scene(scene, tmp, DEFAULT, progress=False, noise=CONDITIONS[condition])
+        summary = run_scene(scene, tmp, _config(condition), progress=False)
     ev = summary["evaluation"]
     types = [t["joint_type"] for t in ev["truth_parts"]]
     record = {"condition": condition, "digest": digest(condition),
@@ -139,18 +149,23 @@ def _plot(table: dict, path: Path) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes-dir", action="append", default=[], help="a folder of scene folders (repeatable)")
+    ap.add_argument("--scene", action="append", default=[], help="one scene folder (repeatable)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
     out = Path(args.out)
     if not args.report_only:
-        scenes = [p.parent for d in args.scenes_dir for p in sorted(Path(d).glob("*/scene.json"))]
-        if not scenes:
-            print(f"{', '.join(args.scenes_dir) or '--scenes-dir'}: no scene folders", file=sys.stderr)
+        found = {d: [p.parent for p in sorted(Path(d).glob("*/scene.json"))] for d in args.scenes_dir}
+        found |= {s: [Path(s)] if (Path(s) / "scene.json").is_file() else [] for s in args.scene}
+        empty = [d for d, sc in found.items() if not sc]
+        if empty or not found:
+            print(f"{empty[0] if empty else '--scenes-dir'}: no scene folders", file=sys.stderr)
             return 2
+        scenes = [s for sc in found.values() for s in sc]
+        # scene-major: a run stopped part-way leaves whole scenes done under every condition (equal N)
         jobs = [(c, str(s), str(out / "scenes" / _slug(c) / f"{s.parent.name}__{s.name}.json"))
-                for c in CONDITIONS for s in scenes]
+                for s in scenes for c in CONDITIONS]
         jobs = [j for j in jobs if not (Path(j[2]).exists()
                                         and json.loads(Path(j[2]).read_text()).get("digest") == digest(j[0]))]
         from tqdm import tqdm

@@ -7,7 +7,7 @@ import pytest
 
 from houseditto.assets.parts import FRONT_M
 from houseditto.assets.scene_spec import load_scene
-from houseditto.sim.camera import Camera, SensorNoise, capture, fuse, voxel_downsample
+from houseditto.sim.camera import NOISE_MODELS, Camera, SensorNoise, capture, fuse, noise_model, voxel_downsample
 from houseditto.sim.world import PyBulletWorld
 from houseditto.types import PointCloud, PointTruth
 
@@ -66,6 +66,30 @@ def test_fusion_of_two_views_covers_more_and_noise_is_seeded(object_scene_factor
         n2 = capture(world, Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0), noise, np.random.default_rng(3))
         np.testing.assert_array_equal(n1.xyz, n2.xyz)
         assert len(n1) == pytest.approx(0.8 * len(a), rel=0.05)
+
+
+def test_named_sensor_models_do_what_their_names_say(object_scene_factory):
+    """Each model of the noise study, on one view of a cabinet (about 1.9 m away): depth noise moves
+    points along their rays by about its σ × range², dropping removes its fraction of the points, a
+    pose error moves the whole view rigidly; "" is the exact render, an unknown name is refused."""
+    cam = Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0)
+    with PyBulletWorld(load_scene(object_scene_factory("base_cabinet", 2))) as world:
+        exact = capture(world, cam)
+        views = {name: capture(world, cam, noise_model(name), np.random.default_rng(0)) for name in NOISE_MODELS}
+    assert noise_model("") is None
+    with pytest.raises(ValueError, match="depth-5mm"):
+        noise_model("depth-5 mm")
+    rng_m = np.linalg.norm(exact.xyz - np.asarray(cam.eye), axis=1)
+    for name, sigma in (("depth-2mm", 0.002), ("depth-5mm", 0.005), ("depth-10mm", 0.010)):
+        moved = np.linalg.norm(views[name].xyz - exact.xyz, axis=1)
+        assert len(views[name]) == len(exact)
+        assert np.sqrt(np.mean((moved / np.maximum(rng_m, 0.3) ** 2) ** 2)) == pytest.approx(sigma, rel=0.1), name
+    assert len(views["dropped-10pct"]) == pytest.approx(0.9 * len(exact), rel=0.02)
+    shift = views["pose-1cm-1deg"].xyz - exact.xyz
+    assert len(views["pose-1cm-1deg"]) == len(exact) and 1e-3 < np.linalg.norm(shift, axis=1).mean() < 0.1
+    homogeneous = np.c_[exact.xyz, np.ones(len(exact))]  # one affine (here rigid) map explains every point
+    fit, *_ = np.linalg.lstsq(homogeneous, views["pose-1cm-1deg"].xyz, rcond=None)
+    assert np.abs(homogeneous @ fit - views["pose-1cm-1deg"].xyz).max() < 1e-4
 
 
 def test_cloud_save_load_round_trip_and_bad_files(tmp_path):

@@ -67,7 +67,11 @@ def test_quiet_after_the_verb_version_presets_and_bad_values(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["--version"])
     assert e.value.code == 0 and "houseditto 0." in capsys.readouterr().out
-    bads = (["run", "--preset", "nope"], ["run", "--max-hotspots", "x"], ["scan", "s", "--out", "o", "--voxel", "a"])
+    assert build_parser("run").parse_args(["run", "--noise"]).noise == "default"
+    assert build_parser("eval").parse_args(["eval", "--noise", "depth-5mm"]).noise == "depth-5mm"
+    assert build_parser("eval").parse_args(["eval"]).noise is None
+    bads = (["run", "--preset", "nope"], ["run", "--max-hotspots", "x"], ["scan", "s", "--out", "o", "--voxel", "a"],
+            ["eval", "--noise", "5mm"])
     for bad in bads:
         with pytest.raises(SystemExit) as e:
             main(bad)

@@ -40,16 +40,15 @@ FRAME_NOTES = {False: "outputs are z-up; a y-up input (x, y, z) is (x, -z, y) he
 
 
 def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemConfig = DEFAULT,
-              progress: bool = True, noise=None) -> dict:
+              progress: bool = True) -> dict:
     """Run the system on a simulated scene (``None``: the default scene); returns the summary dict.
-    ``noise``: the sensor model of every render (a :class:`~houseditto.sim.camera.SensorNoise`;
-    None: the default model when ``cfg.noise`` is on, else none)."""
+    Every render goes through the sensor model ``cfg.noise`` names."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import save_hotspots
     from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.scene_model import SceneModel, group_objects
-    from houseditto.sim.camera import SensorNoise
+    from houseditto.sim.camera import noise_model
     from houseditto.sim.robot import SimRobot
     from houseditto.viz.scene_views import write_affordance_viewer
 
@@ -63,8 +62,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     estimator = load_estimator(cfg)
     timings = {}
     t0 = time.perf_counter()
-    noise = noise or (SensorNoise() if cfg.noise else None)
-    with SimRobot(scene, cfg.scan, cfg.observe, noise=noise, seed=cfg.seed) as robot:
+    with SimRobot(scene, cfg.scan, cfg.observe, noise=noise_model(cfg.noise), seed=cfg.seed) as robot:
         _stage(progress, f"scanning {scene.name}")
         scan = robot.scan(progress)
         timings["scan_s"] = time.perf_counter() - t0

@@ -279,7 +279,8 @@ def cmd_eval(args) -> int:
     command = "houseditto " + " ".join(shlex.quote(a) for a in args.argv)
     cfg = apply(BenchmarkConfig(), args, ("precision_top_n", "baselines"))
     system = cfg.system
-    cfg = replace(cfg, system=replace(system, explore=apply(system.explore, args, ("max_hotspots_tried",))))
+    cfg = replace(cfg, system=replace(apply(system, args, ("noise",)),
+                                      explore=apply(system.explore, args, ("max_hotspots_tried",))))
     executor = replace(apply(ExecutorConfig(), args, ("ray_address", "ray_cpus", "ray_memory_gb")),
                        name=args.executor, workers=args.workers)
     with tempfile.TemporaryDirectory(prefix="hd_eval_") as tmp:

@@ -94,10 +94,18 @@ def _run(s, common) -> None:
     add_flag(s, Flag(EXPLORE, "refine_rounds", help="refinement rounds per part"))
     add_flag(s, Flag(SYSTEM, "geometry", ("--no-geometry",), help="network estimate only (no geometric stage)"),
              action="store_const", const=False)
-    add_flag(s, Flag(SYSTEM, "noise"), action="store_const", const=True)
+    _noise_flag(s)
     add_flag(s, Flag(SYSTEM, "seed"))
     for name in ("affordance_weights", "articulation_weights", "verifier_weights"):
         add_flag(s, Flag(SYSTEM, name))
+
+
+def _noise_flag(s) -> None:
+    names = preset_names("houseditto.sim.camera", "NOISE_MODELS")
+    add_flag(s, Flag(SYSTEM, "noise", help="simulate sensor noise in every render: the sensor model MODEL "
+                     f"(houseditto.sim.camera.NOISE_MODELS: {', '.join(names)}; without MODEL: default)",
+                     show_default=False),
+             nargs="?", const="default", choices=names, metavar="MODEL")
 
 
 def _eval(s, common) -> None:
@@ -118,6 +126,7 @@ def _eval(s, common) -> None:
                           "Table I then has ours' rows only)"), action="store_const", const=False)
     add_flag(s, Flag(EXPLORE, "max_hotspots_tried", ("--max-hotspots",),
                      help="stop each loop after this many tried hotspots (0: no limit; a quick check, not a result)"))
+    _noise_flag(s)
     s.add_argument("--executor", choices=["local", "ray"], default="local",
                    help="where scenes run: local processes (default) or a Ray cluster (the 'ray' extra)")
     s.add_argument("--workers", type=int, default=2, help="local: scenes evaluated at once, one process and one "

@@ -137,12 +137,13 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     from houseditto.assets.scene_spec import load_scene
     from houseditto.models.verifier import HotspotVerifier
     from houseditto.pipeline.system import load_verifier
+    from houseditto.sim.camera import noise_model
     from houseditto.sim.robot import SimRobot
 
     s = cfg.system
     t0 = time.perf_counter()
     scene = load_scene(scene_path)
-    with SimRobot(scene, s.scan, s.observe, seed=s.seed) as sim:
+    with SimRobot(scene, s.scan, s.observe, noise=noise_model(s.noise), seed=s.seed) as sim:
         scan = sim.scan()
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
         verifier = load_verifier(s)

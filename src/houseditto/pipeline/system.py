@@ -44,8 +44,9 @@ class SystemConfig:
     """Points per observation cloud given to the articulation net; ``None``: its checkpoint's."""
     geometry: bool = True
     """Combine the network's estimate with the geometric stage (off: network estimate only)."""
-    noise: bool = False
-    """Simulate sensor noise in every render."""
+    noise: str = ""
+    """The sensor model of every simulated render, by name (``houseditto.sim.camera.NOISE_MODELS``;
+    empty: exact renders)."""
     seed: int = 0
     """Seed of the simulated sensors and the estimators' sampling."""
     static_margin_m: float = 0.03

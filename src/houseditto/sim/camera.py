@@ -61,6 +61,29 @@ class SensorNoise:
     """Camera orientation error σ (deg)."""
 
 
+_EXACT = {"depth_sigma_m": 0.0, "missing_fraction": 0.0, "pose_sigma_m": 0.0, "pose_sigma_deg": 0.0}
+NOISE_MODELS: dict[str, SensorNoise] = {
+    "default": SensorNoise(),
+    "depth-2mm": SensorNoise(**{**_EXACT, "depth_sigma_m": 0.002}),
+    "depth-5mm": SensorNoise(**{**_EXACT, "depth_sigma_m": 0.005}),
+    "depth-10mm": SensorNoise(**{**_EXACT, "depth_sigma_m": 0.010}),
+    "dropped-10pct": SensorNoise(**{**_EXACT, "missing_fraction": 0.10}),
+    "pose-1cm-1deg": SensorNoise(**{**_EXACT, "pose_sigma_m": 0.01, "pose_sigma_deg": 1.0}),
+}
+"""Named sensor models (``houseditto run --noise NAME``, ``eval --noise NAME``): ``default`` mixes a
+little of every error; the others are one error each, at the strengths of the noise study
+(``benchmarks/noise.py``)."""
+
+
+def noise_model(name: str) -> SensorNoise | None:
+    """The sensor model called ``name`` (:data:`NOISE_MODELS`; ``""``: exact renders, None)."""
+    if not name:
+        return None
+    if name not in NOISE_MODELS:
+        raise ValueError(f"unknown sensor model {name!r}; choose from {', '.join(NOISE_MODELS)}")
+    return NOISE_MODELS[name]
+
+
 def render(world, cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Render ``cam``: rgb (H, W, 3) uint8, depth buffer (H, W) float32 in [0, 1], seg (H, W) int32."""
     pb = world.pb
