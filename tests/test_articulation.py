@@ -231,3 +231,37 @@ def test_a_door_is_segmented_without_the_shelves_its_opening_reveals(tmp_path):
                                joint.part_centre, before.cloud.truth.part_index == p, truth)
             assert err["axis_deg"] < 0.5 and err["iou"] > 0.88, err
             assert (est.mobile_after & ~truth).sum() < 0.1 * (est.mobile_after & truth).sum()
+
+
+def test_a_flat_door_fit_spun_in_its_plane_is_refit_about_a_hinge_in_the_plane(pulled_door):
+    """A featureless flat front fits almost as well turned in its own plane about the contact (a spin
+    the surfaces barely pin down): such a fit's axis leaves the door's plane, and the stage refits it
+    from the swing, back to the true hinge; a fit already about an in-plane axis is left alone."""
+    from scipy.spatial.transform import Rotation
+
+    from houseditto.geometry import IcpResult
+    from houseditto.pipeline.geometric.evidence import segmentation_cache
+    from houseditto.pipeline.geometric.fit import _in_plane_refit, explained_fraction
+
+    joint, before, after, res = pulled_door
+    cfg = GeometryConfig()
+    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    mb = before.cloud.truth.part_index == 0
+    c0, c1 = np.asarray(res.observed.contact_before, np.float64), np.asarray(res.observed.contact_after, np.float64)
+    delta = res.truth.joint_deltas[joint.name]
+    r_true = Rotation.from_rotvec(joint.axis * delta).as_matrix()
+    t_true = c1 - r_true @ c0  # the true rotation, anchored at the contact
+    _, _, vt = np.linalg.svd(b[mb] - b[mb].mean(axis=0), full_matrices=False)
+    spin = Rotation.from_rotvec(vt[-1] * np.deg2rad(30.0)).as_matrix()  # 30° in the door's plane about c0
+    r_spun = r_true @ spin
+    spun = IcpResult(r_spun, c1 - r_spun @ c0, 0.004, 0.9, 20)
+    true = IcpResult(r_true, t_true, 0.004, 0.9, 20)
+    args = (c0, c1, explained_fraction(b, a, c0, cfg), cfg, segmentation_cache(b, a, cfg), (c0, c1, cfg.anchor_weight))
+    def axis_deg(r):
+        axis = Rotation.from_matrix(r).as_rotvec()
+        return np.rad2deg(axis_angle_error(axis / np.linalg.norm(axis), joint.axis))
+
+    assert axis_deg(r_spun) > 20.0
+    refit = _in_plane_refit(b, a, spun, mb, *args)
+    assert refit is not None and axis_deg(refit.rotation) < 1.0
+    assert _in_plane_refit(b, a, true, mb, *args) is None

@@ -136,3 +136,28 @@ def test_two_disagreeing_fits_are_settled_by_the_unaccepted_one_then_by_the_late
     assert np.rad2deg(axis_angle_error(settled.axis, right.axis)) < 1e-6
     far = fit([0.0, 1.0, 0.2], "geometry, unaccepted")  # agrees with neither: the later round again
     assert np.allclose(consensus_round([right, tilted], np.zeros(3), cfg, [far]).axis, tilted.axis)
+
+
+def test_without_an_accepted_fit_a_part_keeps_its_unaccepted_fit_over_a_later_network_guess():
+    """A door's first round fits a hinge but just fails acceptance; its second, out of view, leaves the
+    joint to the network alone, which is far off: the part keeps the fit's axis. Without any fit the
+    last round's network estimate is all there is."""
+    from houseditto.pipeline.loop.rounds import Round, part_from_rounds
+    from houseditto.robot import Interaction
+    from houseditto.types import JointEstimate
+
+    rng = np.random.default_rng(0)
+    xyz = np.c_[np.zeros(200), rng.uniform(0, 0.5, 200), rng.uniform(0, 0.7, 200)]  # a door front, x = 0
+    mask = np.ones(len(xyz), bool)
+    seen = Interaction.of_arrays(xyz, np.zeros_like(xyz), xyz, np.zeros_like(xyz), xyz[0], xyz[0])
+
+    def round_of(axis, source):
+        est = JointEstimate("revolute", np.asarray(axis, float) / np.linalg.norm(axis), np.zeros(3), 0.4, mask, mask,
+                            source, 1.0)
+        return Round(est, seen, None)
+
+    fitted, guessed = round_of([0.0, 1.0, 0.05], "geometry, unaccepted"), round_of([0.0, 0.05, 1.0], "network")
+    cfg = ExploreConfig()
+    part = part_from_rounds([fitted, guessed], 0, cfg)
+    assert np.rad2deg(axis_angle_error(part.axis, fitted.estimate.axis)) < 1e-6
+    assert np.rad2deg(axis_angle_error(part_from_rounds([guessed], 0, cfg).axis, guessed.estimate.axis)) < 1e-6

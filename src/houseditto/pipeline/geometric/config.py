@@ -142,6 +142,16 @@ class GeometryConfig:
     max_rotation_deg: float = 150.0
     """Largest rotation (deg) one pull can cause: a flat symmetric panel fits as well flipped by 180°."""
 
+    # --- flat parts --------------------------------------------------------------------------
+    flat_ratio: float = 0.05
+    """A part is flat (a door, lid or flap front) when its before segment's smallest principal spread
+    (singular value) is under this fraction of its largest."""
+    hinge_off_plane_deg: float = 15.0
+    """A flat part hinges about an axis in its own plane; a rotation fitted to one whose axis leaves
+    the plane by more than this (deg) is a spin in the plane that a featureless front does not pin
+    down, and the fit is redone from the swing that turns the part's plane as fitted about an axis in
+    it. Correct fits on val and validation-source interactions leave it by at most 4.5°."""
+
     # --- free space (known cameras) ----------------------------------------------------------
     seen_bin_rad: float = 0.012
     """Direction bin (rad) of the z-buffers (:class:`~.visibility.SeenSpace`): 9 mm at the observation's 0.75 m,

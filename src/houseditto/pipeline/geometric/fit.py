@@ -95,6 +95,50 @@ def _refine(b, a, r, t, c0, c1, cfg: GeometryConfig, cache, anchor):
     return fit
 
 
+def _plane_normal(pts: np.ndarray, cfg: GeometryConfig) -> np.ndarray | None:
+    """Unit normal (3,) of the points' plane when they are flat (``flat_ratio``), else None."""
+    if len(pts) < SPACE_DIM:
+        return None
+    _, spread, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    return vt[-1] if spread[-1] < cfg.flat_ratio * spread[0] else None
+
+
+def _off_plane_deg(r: np.ndarray, normal: np.ndarray) -> float:
+    """How far (deg) the axis of rotation ``r`` leaves the plane of unit ``normal``."""
+    from scipy.spatial.transform import Rotation
+
+    rotvec = Rotation.from_matrix(r).as_rotvec()
+    axis = rotvec / max(np.linalg.norm(rotvec), 1e-12)
+    return float(np.degrees(np.arcsin(min(1.0, abs(float(axis @ normal))))))
+
+
+def _in_plane_refit(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache, anchor):
+    """For a flat part (``mob_b`` of ``b``) whose fitted rotation leaves its plane (``hinge_off_plane_deg``):
+    the fit refined from the swing — the rotation about the axis in the plane that turns its normal
+    as the fit does, anchored at the contact — when that keeps its axis in the plane, is acceptable
+    whenever the first was, and explains within ``score_tie`` as much; else None."""
+    from scipy.spatial.transform import Rotation
+
+    from houseditto.geometry import rotation_angle
+
+    normal = _plane_normal(b[mob_b], cfg)
+    if normal is None or rotation_angle(fit.rotation) < np.deg2rad(cfg.revolute_min_deg) or \
+            _off_plane_deg(fit.rotation, normal) <= cfg.hinge_off_plane_deg:
+        return None
+    turned = fit.rotation @ normal
+    hinge = np.cross(normal, turned)
+    if np.linalg.norm(hinge) < 1e-9:
+        return None
+    swing = Rotation.from_rotvec(hinge / np.linalg.norm(hinge) * np.arccos(np.clip(normal @ turned, -1.0, 1.0)))
+    r = swing.as_matrix()
+    refit = _refine(b, a, r, c1 - r @ c0, c0, c1, cfg, cache, anchor)
+    if refit is None or _off_plane_deg(refit.rotation, normal) > cfg.hinge_off_plane_deg or \
+            (acceptable(fit, cfg) and not acceptable(refit, cfg)) or \
+            score(refit.rotation, refit.translation) < score(fit.rotation, fit.translation) - cfg.score_tie:
+        return None
+    return refit
+
+
 def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
@@ -104,8 +148,9 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     ``max_rotation_deg``. Of the candidates whose refined motion explains within ``score_tie`` of the
     most (:func:`explained_fraction`) — among those whose fit is :func:`acceptable`, when any is — the
     one with the lowest residual wins: on val interactions the residual picks the better axis
-    wherever the network's and the change-detection candidates disagree. Returns (fit, mobile_before,
-    mobile_after — the whole part's :func:`part_segmentation`), or None without a usable candidate
+    wherever the network's and the change-detection candidates disagree; a flat part's rotation about
+    an axis out of its plane is refit about one in it (:func:`_in_plane_refit`). Returns (fit,
+    mobile_before, mobile_after — the whole part's :func:`part_segmentation`), or None without a usable candidate
     set. ``c0``, ``c1`` (3,): the contact before and after; ``eyes``: the clouds' camera positions
     (before (V, 3), after (V, 3)), for the final segmentation (:func:`seen_spaces`).
     """
@@ -127,5 +172,9 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     pool = [r for r in results if acceptable(r[2], cfg)] or results  # an acceptable fit beats a better-scoring poor one
     top = max(r[0] for r in pool)
     fit = max((r for r in pool if r[0] >= top - cfg.score_tie), key=lambda r: r[1])[2]
-    return fit, *part_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache,
-                                   seen=seen_spaces(b, a, eyes, cfg))
+    seen = seen_spaces(b, a, eyes, cfg)
+    mob_b, mob_a = part_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache, seen=seen)
+    refit = _in_plane_refit(b, a, fit, mob_b, c0, c1, score, cfg, cache, anchor)
+    if refit is None:
+        return fit, mob_b, mob_a
+    return refit, *part_segmentation(b, a, refit.rotation, refit.translation, c0, c1, cfg, cache, seen=seen)

@@ -3,8 +3,12 @@
 Used alike by the robot's loop (a first pull and its refinement rounds) and by recorded input (one
 round per recorded interaction). The part's joint comes from the rounds whose geometric fit was
 accepted: those whose axis agrees (≤ ``consensus_agree_deg``) with the medoid axis are averaged —
-one bad round among three does not decide, and of two that disagree the later one does; without an
-accepted fit, the last round's.
+one bad round among three does not decide, and of two that disagree the later one does. Without an
+accepted fit, the same from the fits that failed acceptance but still explained the scene better than
+the network's motion (``JointSource.UNACCEPTED_FIT``); only without any fit, the last round's network
+estimate (the network alone is tens of degrees off on val interactions, a poor fit a few: an oven's
+drop-down door, fitted within 3° in its first round and left to the network in its second, out of
+view, came out side-hinged).
 """
 
 from __future__ import annotations
@@ -78,7 +82,7 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
     # estimate said; the first, largest pulls tilt most often
     tie = cfg.consensus_tie_decimals
     medoid = estimates[min(range(len(estimates)), key=lambda i: (round(cost[i], tie), -support[i], -i))]
-    agree = [e for e in estimates if np.rad2deg(axis_angle_error(e.axis, medoid.axis)) <= cfg.consensus_agree_deg]
+    agree = [e for e in estimates if axis_angle_error(e.axis, medoid.axis) <= agree_rad]
     best = max(agree, key=lambda e: e.state)
     w = np.ones(len(agree))
     axes = np.array([e.axis * np.sign(np.dot(e.axis, best.axis) + 1e-12) for e in agree])
@@ -89,10 +93,11 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
 def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
                      at_limit: bool = False) -> DiscoveredPart | None:
     """The part the ``rounds`` (first one first) moved: its segment is what the first estimate calls
-    mobile in the first before cloud, its joint the consensus of the accepted fits (module
-    docstring), its range every round's motion expressed along the final axis, and its opened points
-    what the last estimate calls mobile in the last after cloud. None when the segment has fewer than
-    ``min_mobile_points`` points (nothing seen moved where the contact was: no part to report)."""
+    mobile in the first before cloud, its joint the consensus of the accepted fits, else of the
+    unaccepted ones (module docstring), its range every round's motion expressed along the final
+    axis, and its opened points what the last estimate calls mobile in the last after cloud. None
+    when the segment has fewer than ``min_mobile_points`` points (nothing seen moved where the
+    contact was: no part to report)."""
     first = rounds[0]
     segment = mobile_segment(first.estimate, first.interaction.before.cloud.xyz, first.interaction.contact_before, cfg)
     if len(segment) < cfg.min_mobile_points:
@@ -100,7 +105,10 @@ def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
     centre = segment.mean(axis=0).astype(np.float64)
     fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY]
     unaccepted = [r.estimate for r in rounds if r.estimate.source == JointSource.UNACCEPTED_FIT]
-    final = consensus_round(fitted, centre, cfg, unaccepted) if fitted else rounds[-1].estimate
+    if fitted:
+        final = consensus_round(fitted, centre, cfg, unaccepted)
+    else:
+        final = consensus_round(unaccepted, centre, cfg) if unaccepted else rounds[-1].estimate
     total = sum(r.estimate.state * np.sign(np.dot(r.estimate.axis, final.axis) + 1e-12) for r in rounds)
     pivot = closest_point_on_line(centre, final.pivot, final.axis) if final.joint_type == REVOLUTE else centre
     lo, hi = sorted((0.0, float(total)))
