@@ -161,3 +161,30 @@ def test_without_an_accepted_fit_a_part_keeps_its_unaccepted_fit_over_a_later_ne
     part = part_from_rounds([fitted, guessed], 0, cfg)
     assert np.rad2deg(axis_angle_error(part.axis, fitted.estimate.axis)) < 1e-6
     assert np.rad2deg(axis_angle_error(part_from_rounds([guessed], 0, cfg).axis, guessed.estimate.axis)) < 1e-6
+
+
+def test_a_part_merged_from_three_looks_takes_the_consensus_of_their_fits():
+    """A tall door found three times (pulled at three heights): the first look's fit is 16° off, the
+    others agree within a degree; merged, the part's hinge is theirs, not the first look's."""
+    from scipy.spatial.transform import Rotation
+
+    from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord
+
+    hinge = np.array([0.0, 0.0, 1.0])
+    y, z = np.meshgrid(np.arange(0.0, 0.6, 0.02), np.arange(0.0, 2.0, 0.02))
+    door = np.c_[np.zeros(y.size), y.ravel(), z.ravel()]  # its front, 2 cm apart
+
+    def look(height, tilt_deg):
+        axis = Rotation.from_rotvec([np.deg2rad(tilt_deg), 0.0, 0.0]).apply(hinge)
+        seg = door[np.abs(door[:, 2] - height) < 0.6]  # what the crop at that height saw of it
+        c = np.array([0.0, 0.5, height])
+        pull = np.array([-1.0, 0.0, 0.0])
+        record = InteractionRecord(c, pull, pull, c, c + 0.3 * pull, 0.8, "revolute", axis, np.zeros(3), "geometry")
+        return DiscoveredPart(0, "revolute", axis, np.zeros(3), (0.0, 0.8), seg.astype(np.float32),
+                              seg.astype(np.float32), 0.8, "geometry", interactions=[record])
+
+    book = PartBook(ExploreConfig())
+    for height, tilt in ((1.6, 16.0), (1.0, 1.0), (0.4, -0.5)):
+        book.add(look(height, tilt))
+    assert len(book.parts) == 1 and len(book.parts[0].interactions) == 3
+    assert np.rad2deg(axis_angle_error(book.parts[0].axis, hinge)) < 1.0

@@ -3,7 +3,8 @@
 A new part is a found one when its segment overlaps the found part's (points within ``changed_m``)
 by ≥ ``merge_overlap``, or by ≥ ``merge_overlap_same_joint`` with the same revolute joint (a tall
 door seen in two crops) or when either joint never passed a geometric fit (a poor first look at a
-part explored well later). Stacked doors on one hinge line share only their edge rows, ~2% of a
+part explored well later); a merged part's joint is the consensus of both explorations' accepted
+fits. Stacked doors on one hinge line share only their edge rows, ~2% of a
 segment; stacked drawers, all on parallel axes, share up to ~20% of a front's: two fitted prismatic
 parts need ``merge_overlap``.
 """
@@ -16,8 +17,9 @@ import numpy as np
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, axis_position_error_at_part
 from houseditto.pipeline.loop.config import ExploreConfig
-from houseditto.pipeline.scene_model import DiscoveredPart, near_segments
-from houseditto.types import JointSource
+from houseditto.pipeline.loop.rounds import consensus_round
+from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord, near_segments
+from houseditto.types import JointEstimate, JointSource
 
 
 def same_joint(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bool:
@@ -41,9 +43,30 @@ def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: Explo
     return best
 
 
+def _fitted_joint(records: list[InteractionRecord], keep: DiscoveredPart, centre, cfg: ExploreConfig):
+    """(axis, pivot) of the consensus (:func:`~houseditto.pipeline.loop.rounds.consensus_round`) of the
+    accepted fits of ``keep``'s joint type among ``records``, its axis turned the way ``keep``'s
+    points (a prismatic part's pivot: ``centre``); None with fewer than two such fits."""
+    def estimate(r: InteractionRecord) -> JointEstimate:
+        none = np.zeros(0, bool)
+        return JointEstimate(r.joint_type, r.axis, r.pivot, r.state, none, none, r.source, 1.0)
+
+    fitted = [estimate(r) for r in records if r.source == JointSource.GEOMETRY and r.joint_type == keep.joint_type]
+    if len(fitted) < 2:
+        return None
+    witnesses = [estimate(r) for r in records
+                 if r.source == JointSource.UNACCEPTED_FIT and r.joint_type == keep.joint_type]
+    joint = consensus_round(fitted, centre, cfg, witnesses)
+    return (joint.axis * np.sign(np.dot(joint.axis, keep.axis) + 1e-12),
+            joint.pivot if keep.joint_type == REVOLUTE else np.asarray(centre, np.float64))
+
+
 def merge_parts(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> DiscoveredPart:
-    """One part from two explorations of it: the better-supported joint (accepted geometric fit,
-    then more rounds), the union of the segments (on a ``merge_voxel_m`` grid), the wider observed range."""
+    """One part from two explorations of it: the better-supported part's joint type (accepted
+    geometric fit, then more rounds) and, from the accepted fits of that type in both explorations'
+    rounds, their consensus joint (a tall door pulled at three heights: one first look 16° off, the
+    other fits within 5° of each other, the consensus 1.5°; one such fit: the kept part's joint); the
+    union of the segments (on a ``merge_voxel_m`` grid); the wider observed range."""
     from houseditto.sim.camera import voxel_downsample
     from houseditto.types import PointCloud
 
@@ -52,8 +75,11 @@ def merge_parts(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> Dis
     both = np.concatenate([a.segment_xyz, b.segment_xyz])
     seg = voxel_downsample(PointCloud(both, np.zeros_like(both)), cfg.merge_voxel_m).xyz
     lo, hi = min(a.range[0], b.range[0]), max(a.range[1], b.range[1])
-    return replace(keep, id=a.id, segment_xyz=seg, range=(lo, hi), at_limit=a.at_limit or b.at_limit,
-                   interactions=a.interactions + b.interactions)
+    records = a.interactions + b.interactions
+    merged = replace(keep, id=a.id, segment_xyz=seg, range=(lo, hi), at_limit=a.at_limit or b.at_limit,
+                     interactions=records)
+    joint = _fitted_joint(records, keep, merged.centre, cfg)
+    return merged if joint is None else replace(merged, axis=joint[0], pivot=joint[1])
 
 
 def consolidate(parts: list[DiscoveredPart], cfg: ExploreConfig) -> tuple[list[DiscoveredPart], int]:
