@@ -166,8 +166,9 @@ def main(argv=None) -> int:
         # scene-major: a run stopped part-way leaves whole scenes done under every condition (equal N)
         jobs = [(c, str(s), str(out / "scenes" / _slug(c) / f"{s.parent.name}__{s.name}.json"))
                 for s in scenes for c in CONDITIONS]
+        digests = {c: digest(c) for c in CONDITIONS}  # once per condition: each hashes the weight files
         jobs = [j for j in jobs if not (Path(j[2]).exists()
-                                        and json.loads(Path(j[2]).read_text()).get("digest") == digest(j[0]))]
+                                        and json.loads(Path(j[2]).read_text()).get("digest") == digests[j[0]])]
         from tqdm import tqdm
 
         from houseditto.workers import worker_pool
