@@ -8,7 +8,7 @@ NDC ``x = 2u/W − 1``, ``y = 1 − 2v/H``, ``z = 2·depth − 1`` through ``inv
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -113,16 +113,21 @@ def backproject(cam: Camera, depth: np.ndarray, pb, mask=None) -> np.ndarray:
 
 
 def capture(world, cam: Camera, noise: SensorNoise | None = None,
-            rng: np.random.Generator | None = None) -> PointCloud:
-    """One view as a world-frame cloud with per-point truth (object, movable part)."""
+            rng: np.random.Generator | None = None, frames: int = 1) -> PointCloud:
+    """One view as a world-frame cloud with per-point truth (object, movable part).
+
+    ``frames``: depth frames the camera, at rest, averages per pixel (a temporal filter): the sensor
+    model's independent depth noise shrinks by √frames, a pixel is missing only when every frame
+    missed it, and the pose error (one per view) stays."""
     rgb, depth, seg = render(world, cam)
     hit = (seg >= 0) & (depth < 0.9999)
     if noise is not None:
         rng = rng or np.random.default_rng(0)
-        hit &= rng.random(hit.shape) >= noise.missing_fraction
+        hit &= rng.random(hit.shape) >= noise.missing_fraction ** frames
     xyz = backproject(cam, depth, world.pb, hit)
     if noise is not None and len(xyz):
-        xyz = _apply_noise(xyz, np.asarray(cam.eye, dtype=np.float64), noise, rng)
+        averaged = replace(noise, depth_sigma_m=noise.depth_sigma_m / np.sqrt(frames))
+        xyz = _apply_noise(xyz, np.asarray(cam.eye, dtype=np.float64), averaged, rng)
     codes, inverse = np.unique(seg[hit].astype(np.int64), return_inverse=True)
     body, link = codes & ((1 << 24) - 1), (codes >> 24) - 1
     obj = np.array([world.body_to_object.get(int(b), -1) for b in body], dtype=np.int32)[inverse]
@@ -158,9 +163,12 @@ def voxel_downsample(cloud: PointCloud, voxel_m: float = VOXEL_SIZE_M) -> PointC
     return cloud.subset(np.sort(first))
 
 
-def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
-    """Concatenate world-frame clouds and voxel-downsample them."""
-    clouds = [c for c in clouds if len(c)]
+def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M, eyes=None) -> PointCloud:
+    """Concatenate world-frame clouds and voxel-downsample them; with ``eyes`` (one camera position (3,)
+    per cloud) each voxel keeps the point nearest its camera (a depth camera's error grows with range),
+    else the first in input order."""
+    keep = [i for i, c in enumerate(clouds) if len(c)]
+    clouds = [clouds[i] for i in keep]
     if not clouds:
         return PointCloud(np.zeros((0, 3)), np.zeros((0, 3)), PointTruth(np.zeros(0, np.int32),
                                                                         np.zeros(0, np.int32)))
@@ -170,4 +178,9 @@ def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
     if all(c.truth is not None for c in clouds):
         truth = PointTruth(np.concatenate([c.truth.object_index for c in clouds]),
                            np.concatenate([c.truth.part_index for c in clouds]), clouds[0].truth.joints)
-    return voxel_downsample(PointCloud(xyz, rgb, truth), voxel_m)
+    fused = PointCloud(xyz, rgb, truth)
+    if eyes is not None:
+        ranges = np.concatenate([np.linalg.norm(c.xyz - np.asarray(eyes[i], np.float64), axis=1)
+                                 for i, c in zip(keep, clouds)])
+        fused = fused.subset(np.argsort(ranges, kind="stable"))
+    return voxel_downsample(fused, voxel_m)

@@ -4,7 +4,13 @@ Scene scan viewpoints (chosen to cover rooms with few renders): in every room, e
 ``scan_stride_m`` (default 2.0 m; the reference used 0.5 m) at 1.5 m height, 6 yaws each (60° apart,
 106° horizontal field of view, so neighbouring views overlap), pitched 20° down with a 90° vertical
 field of view: from the floor at the walls up to ~2.3 m wall cabinets at 2 m range. Scenes without
-rooms (user ``scene.json``) get a ring of 8 eyes around their bounding box at two heights looking in.
+rooms (user ``scene.json``) are scanned in two passes: a *survey* ring of 8 eyes around their bounding
+box at two heights looking in, then *close* eyes placed from what the survey saw: the same grid as a
+room's (``stride_m``, ``height_m`` above the survey's floor, ``yaws`` each) over the seen objects'
+footprint widened by ``close_margin_m``, keeping the eyes at least ``close_clearance_m`` from any seen
+object. The scan is fused from the close views (the survey's when no eye is free): a depth camera's
+error grows with range², and the survey ring stands 4-6 m from the middle of a large scene.
+Fusion keeps, per voxel, the measurement nearest its camera (:func:`~houseditto.sim.camera.fuse`).
 """
 
 from __future__ import annotations
@@ -38,6 +44,22 @@ class ScanConfig:
     """Vertical field of view (deg)."""
     voxel_m: float = VOXEL_SIZE_M
     """Voxel size the fused cloud is downsampled to (m)."""
+    frames: int = 8
+    """Depth frames averaged per view by the camera at rest (:func:`~houseditto.sim.camera.capture`;
+    0.27 s at 30 fps): independent depth noise shrinks by √frames. No effect on exact renders."""
+    close_margin_m: float = 1.0
+    """Scenes without rooms: the close eyes' grid covers the survey's objects widened by this (m)."""
+    close_clearance_m: float = 0.5
+    """Scenes without rooms: a close eye stands at least this far (m, horizontally) from every obstacle
+    column (:func:`close_viewpoints`)."""
+    close_top_m: float = 0.5
+    """Points up to this far (m) above the eye height are obstacles to a close eye."""
+    floor_band_m: float = 0.15
+    """Survey points within this (m) above its floor level are floor, no obstacle to a close eye."""
+    obstacle_cell_m: float = 0.1
+    """Cell (m) of the survey's height histogram (its floor) and of the obstacle columns."""
+    obstacle_min_points: int = 10
+    """A column is an obstacle to a close eye when it holds at least this many survey points."""
 
 
 TRAINING_SCAN = ScanConfig(width=320, height=240, voxel_m=0.025)
@@ -68,24 +90,60 @@ class ObserveConfig:
     """Vertical field of view (deg)."""
     voxel_m: float = 0.01
     """Voxel size of the fused observation cloud (m)."""
+    frames: int = 8
+    """Depth frames averaged per view by the camera at rest (:func:`~houseditto.sim.camera.capture`;
+    0.27 s at 30 fps): independent depth noise shrinks by √frames. No effect on exact renders."""
+
+
+def _grid_cameras(eyes: np.ndarray, cfg: ScanConfig) -> list[Camera]:
+    """``cfg.yaws`` cameras at each eye (E, 3), evenly spaced in yaw, pitched ``pitch_deg``."""
+    pitch = np.deg2rad(cfg.pitch_deg)
+    cams = []
+    for eye in eyes:
+        for yaw in np.arange(cfg.yaws) * 2 * np.pi / cfg.yaws:
+            d = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
+            cams.append(Camera(tuple(eye), tuple(eye + d), cfg.width, cfg.height, cfg.vfov_deg))
+    return cams
+
+
+def close_viewpoints(survey: np.ndarray, cfg: ScanConfig = ScanConfig()) -> list[Camera]:
+    """Close cameras (module docstring) from the survey's points (N, 3); [] when no eye is free.
+
+    The floor is the survey's most populated ``obstacle_cell_m`` height bin (the largest horizontal
+    surface, wherever noise scatters the rest); obstacles are the ``obstacle_cell_m`` columns holding
+    at least ``obstacle_min_points`` points from ``floor_band_m`` above it to ``close_top_m`` above the
+    eyes (a few points scattered by depth noise block nothing)."""
+    if len(survey) == 0:
+        return []
+    from scipy.spatial import cKDTree
+
+    z = survey[:, 2]
+    bins = np.floor((z - z.min()) / cfg.obstacle_cell_m).astype(np.int64)
+    floor = z.min() + (np.bincount(bins).argmax() + 0.5) * cfg.obstacle_cell_m
+    height = floor + cfg.height_m
+    band = survey[(z > floor + cfg.floor_band_m) & (z < height + cfg.close_top_m), :2]
+    cells, counts = np.unique(np.floor(band / cfg.obstacle_cell_m).astype(np.int64), axis=0, return_counts=True)
+    occupied = (cells[counts >= cfg.obstacle_min_points] + 0.5) * cfg.obstacle_cell_m
+    if len(occupied) == 0:
+        return []
+    lo, hi = occupied.min(axis=0) - cfg.close_margin_m, occupied.max(axis=0) + cfg.close_margin_m
+    xs, ys = _grid_1d(lo[0], hi[0], cfg.stride_m), _grid_1d(lo[1], hi[1], cfg.stride_m)
+    grid = np.array([(x, y) for x in xs for y in ys])
+    free = cKDTree(occupied).query(grid)[0] >= cfg.close_clearance_m
+    eyes = np.column_stack([grid[free], np.full(int(free.sum()), height)])
+    return _grid_cameras(eyes, cfg)
 
 
 def scan_viewpoints(world, cfg: ScanConfig = ScanConfig()) -> list[Camera]:
-    """Cameras covering the scene (see module docstring)."""
+    """Cameras covering the scene: a grid in every room, or, without rooms, the survey ring (see module
+    docstring; the close eyes follow from what the ring saw, :func:`close_viewpoints`)."""
     rooms = world.scene.meta.get("rooms") or []
     cams = []
-    yaws = np.arange(cfg.yaws) * 2 * np.pi / cfg.yaws
-    pitch = np.deg2rad(cfg.pitch_deg)
     if rooms:
         for r in rooms:
             xs = _grid_1d(r["x0"], r["x1"], cfg.stride_m)
             ys = _grid_1d(r["y0"], r["y1"], cfg.stride_m)
-            for x in xs:
-                for y in ys:
-                    eye = np.array([x, y, cfg.height_m])
-                    for yaw in yaws:
-                        d = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
-                        cams.append(Camera(tuple(eye), tuple(eye + d), cfg.width, cfg.height, cfg.vfov_deg))
+            cams += _grid_cameras(np.array([(x, y, cfg.height_m) for x in xs for y in ys]), cfg)
     else:
         lo, hi = world.scene_bounds()
         centre = (lo + hi) / 2.0
@@ -110,9 +168,17 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
 
     rng = np.random.default_rng(seed)
     cams = scan_viewpoints(world, cfg)
-    views = [capture(world, c, noise, rng) for c in tqdm(cams, desc="scan", unit="view", disable=not progress)]
-    fused = fuse(views, cfg.voxel_m)
-    meta = {"viewpoints": [list(c.eye) for c in cams], "voxel_m": cfg.voxel_m, "renders": len(cams),
+    views = [capture(world, c, noise, rng, cfg.frames)
+             for c in tqdm(cams, desc="scan", unit="view", disable=not progress)]
+    renders = len(cams)
+    if not world.scene.meta.get("rooms"):
+        close = close_viewpoints(fuse(views, cfg.voxel_m).xyz, cfg)
+        if close:
+            views = [capture(world, c, noise, rng, cfg.frames)
+                     for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
+            cams, renders = close, renders + len(close)
+    fused = fuse(views, cfg.voxel_m, [c.eye for c in cams])
+    meta = {"viewpoints": [list(c.eye) for c in cams], "voxel_m": cfg.voxel_m, "renders": renders,
             "resolution": [cfg.width, cfg.height], "noise": None if noise is None else vars(noise),
             "scene": world.scene.name}
     return ScenePointCloud(fused.xyz, fused.rgb, fused.truth, meta)
@@ -142,7 +208,7 @@ def observe_object(world, centre, normal, cfg: ObserveConfig = ObserveConfig(),
     """Fused, cropped partial cloud around a hotspot (world frame)."""
     rng = np.random.default_rng(seed)
     cams = observation_cameras(centre, normal, cfg)
-    fused = fuse([capture(world, c, noise, rng) for c in cams], cfg.voxel_m)
+    fused = fuse([capture(world, c, noise, rng, cfg.frames) for c in cams], cfg.voxel_m)
     keep = np.all(np.abs(fused.xyz - np.asarray(centre, dtype=np.float32)) <= cfg.crop_m, axis=1)
     cloud = fused.subset(np.nonzero(keep)[0])
     cloud.meta = {"crop_half_extent_m": cfg.crop_m, "voxel_m": cfg.voxel_m}
