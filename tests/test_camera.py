@@ -92,6 +92,38 @@ def test_named_sensor_models_do_what_their_names_say(object_scene_factory):
     assert np.abs(homogeneous @ fit - views["pose-1cm-1deg"].xyz).max() < 1e-4
 
 
+def test_averaged_frames_shrink_depth_noise_and_leave_the_pose_error(object_scene_factory):
+    """A camera at rest averaging 16 depth frames: depth noise a quarter of one frame's, a pixel missing
+    only when both of two frames miss it (1% of 10%), the view's pose error exactly as in one frame."""
+    cam = Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0)
+    with PyBulletWorld(load_scene(object_scene_factory("base_cabinet", 2))) as world:
+        exact = capture(world, cam)
+        views = {(name, frames): capture(world, cam, noise_model(name), np.random.default_rng(0), frames)
+                 for name in ("depth-5mm", "pose-1cm-1deg") for frames in (1, 16)}
+        dropped = capture(world, cam, noise_model("dropped-10pct"), np.random.default_rng(0), 2)
+    rms = {f: np.sqrt(np.mean(np.sum((views["depth-5mm", f].xyz - exact.xyz) ** 2, axis=1))) for f in (1, 16)}
+    assert rms[1] / rms[16] == pytest.approx(4.0, rel=0.1)
+    np.testing.assert_array_equal(views["pose-1cm-1deg", 1].xyz, views["pose-1cm-1deg", 16].xyz)
+    assert len(dropped) == pytest.approx(0.99 * len(exact), rel=0.005)
+
+
+def test_fusion_keeps_each_voxels_measurement_nearest_its_camera():
+    """Two clouds measuring the same voxels: with their cameras given, every voxel keeps the near
+    camera's point (whichever cloud comes first); without, the first cloud's."""
+    centres = (np.stack(np.meshgrid(*[np.arange(5)] * 3), -1).reshape(-1, 3) + 0.5) * 0.02
+
+    def cloud(shift):
+        xyz = centres + shift
+        labels = np.zeros(len(xyz), np.int32)
+        return PointCloud(xyz, np.zeros_like(xyz), PointTruth(labels, labels))
+
+    far, near = cloud(0.004), cloud(-0.004)
+    eyes = [(5.0, 0.0, 0.0), (-0.5, 0.0, 0.0)]  # far's camera 5 m away, near's 0.5 m
+    np.testing.assert_allclose(np.sort(fuse([far, near], 0.02, eyes).xyz, axis=0), np.sort(near.xyz, axis=0),
+                               atol=1e-6)
+    np.testing.assert_allclose(np.sort(fuse([far, near], 0.02).xyz, axis=0), np.sort(far.xyz, axis=0), atol=1e-6)
+
+
 def test_cloud_save_load_round_trip_and_bad_files(tmp_path):
     from houseditto.errors import InputFileError
 

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from houseditto.assets.scene_spec import load_scene
-from houseditto.sim.sensing import ObserveConfig, ScanConfig, observe_object, scan_scene, scan_viewpoints
+from houseditto.sim.sensing import (
+    ObserveConfig,
+    ScanConfig,
+    close_viewpoints,
+    observe_object,
+    scan_scene,
+    scan_viewpoints,
+)
 from houseditto.sim.world import PyBulletWorld
 
 
@@ -33,3 +40,22 @@ def test_object_observation_is_cropped_and_centred(object_scene_factory):
         np.testing.assert_allclose(np.linalg.norm(obs.camera_eyes - j.part_centre, axis=1), cfg.distance_m)
         assert np.all(np.abs(obs.cloud.xyz - j.part_centre) <= 0.5 + 1e-6)
         assert (obs.cloud.truth.part_index == 0).mean() > 0.3
+
+
+def test_close_eyes_stand_clear_of_what_the_survey_saw():
+    """A survey of two 0.6 m cabinets 4 m apart on a floor, with a scatter of stray points: the close
+    eyes stand on the grid at eye height above the floor, clear of both cabinets, the strays block
+    no eye, and a survey of bare floor gives none."""
+    rng = np.random.default_rng(0)
+    floor = np.c_[rng.uniform(-4, 4, (20000, 2)), rng.normal(0.0, 0.01, 20000)]
+    boxes = [rng.uniform([x - 0.3, -0.3, 0.0], [x + 0.3, 0.3, 0.9], (3000, 3)) for x in (-2.0, 2.0)]
+    strays = rng.uniform([-3, -3, 0.2], [3, 3, 1.8], (200, 3))  # under one per obstacle column
+    cfg = ScanConfig(stride_m=1.0)
+    cams = close_viewpoints(np.vstack([floor, *boxes, strays]), cfg)
+    eyes = np.unique([c.eye for c in cams], axis=0)
+    assert len(cams) == cfg.yaws * len(eyes) and len(eyes) >= 15  # 21 grid eyes, the cabinets block a few
+    np.testing.assert_allclose(eyes[:, 2], cfg.height_m, atol=0.06)
+    for x in (-2.0, 2.0):
+        gap = np.linalg.norm(np.maximum(np.abs(eyes[:, :2] - [x, 0.0]) - 0.3, 0.0), axis=1)
+        assert gap.min() >= cfg.close_clearance_m - cfg.obstacle_cell_m
+    assert close_viewpoints(floor, cfg) == []
