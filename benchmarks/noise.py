@@ -2,6 +2,7 @@
 
     python benchmarks/noise.py --scenes-dir VALSET --scenes-dir VALAPTS --out results/noise
     python benchmarks/noise.py --scenes-dir VALSET --scene VALAPTS/val_3 --out results/noise   # a subset
+    python benchmarks/noise.py ... --noiseless-records results/generalisation/validation_source/scenes/default
 
 For every scene folder under each ``--scenes-dir`` (and each ``--scene``) and every condition of
 :data:`CONDITIONS` (a named sensor model of :data:`houseditto.sim.camera.NOISE_MODELS` applied to
@@ -11,7 +12,10 @@ run``'s loop (:func:`houseditto.app.run_scene`), scored against the scene's join
 (condition, scene) under ``OUT/scenes/CONDITION/``, stamped with the config digest of the system with
 that sensor model (a rerun skips what is done with the same digest; ``--report-only`` rebuilds the
 table). Jobs run scene by scene, every condition of a scene before the next scene, so a run stopped
-part-way leaves whole scenes to compare at equal N.
+part-way leaves whole scenes to compare at equal N. ``--noiseless-records DIR``: the noiseless
+condition of a scene is taken from ``DIR/<scene folder name>.json``, a record of
+``benchmarks/generalisation.py``'s default variant (the same loop, scored the same way), when its
+digest is the noiseless condition's — the same run, not repeated.
 
 Numbers per condition, pooled over scenes (95% bootstrap intervals over scenes): *parts found* = true
 movable parts matched / true parts, and as a fraction of the noiseless run's; revolute and prismatic
@@ -90,6 +94,24 @@ def run_one(job: tuple[str, str, str]) -> str:
     return f"{condition} {record['scene']}: {record['found']}/{record['true_parts']}"
 
 
+def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless_digest: str) -> list:
+    """Write the noiseless records that a generalisation record of the same digest gives (module
+    docstring); returns the jobs left to run."""
+    left = []
+    for job in jobs:
+        condition, scene, out_file = job
+        found = [Path(d) / f"{Path(scene).name}.json" for d in dirs]
+        rec = next((json.loads(f.read_text()) for f in found if f.is_file()), None)
+        if CONDITIONS[condition] or rec is None or rec.get("digest") != noiseless_digest:
+            left.append(job)
+            continue
+        keys = ("true_parts", "found", "predicted", "true_revolute", "true_prismatic", "axis_deg", "tried")
+        atomic_write_json(out_file, {"condition": condition, "digest": noiseless_digest,
+                                     "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
+                                     **{k: rec[k] for k in keys}, "from": str(next(f for f in found if f.is_file()))})
+    return left
+
+
 def report(out: Path) -> str:
     """The table from ``out/scenes/*/*.json`` at equal N (the scenes every condition ran)."""
     runs = {c: {p.stem: json.loads(p.read_text()) for p in (out / "scenes" / _slug(c)).glob("*.json")}
@@ -153,6 +175,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--noiseless-records", action="append", default=[],
+                    help="a folder of generalisation.py default-variant records to take the noiseless runs from")
     args = ap.parse_args(argv)
     out = Path(args.out)
     if not args.report_only:
@@ -169,6 +193,7 @@ def main(argv=None) -> int:
         digests = {c: digest(c) for c in CONDITIONS}  # once per condition: each hashes the weight files
         jobs = [j for j in jobs if not (Path(j[2]).exists()
                                         and json.loads(Path(j[2]).read_text()).get("digest") == digests[j[0]])]
+        jobs = reuse_noiseless(jobs, args.noiseless_records, digests["none"])
         from tqdm import tqdm
 
         from houseditto.workers import worker_pool
