@@ -107,23 +107,6 @@ def test_averaged_frames_shrink_depth_noise_and_leave_the_pose_error(object_scen
     assert len(dropped) == pytest.approx(0.99 * len(exact), rel=0.005)
 
 
-def test_fusion_keeps_each_voxels_measurement_nearest_its_camera():
-    """Two clouds measuring the same voxels: with their cameras given, every voxel keeps the near
-    camera's point (whichever cloud comes first); without, the first cloud's."""
-    centres = (np.stack(np.meshgrid(*[np.arange(5)] * 3), -1).reshape(-1, 3) + 0.5) * 0.02
-
-    def cloud(shift):
-        xyz = centres + shift
-        labels = np.zeros(len(xyz), np.int32)
-        return PointCloud(xyz, np.zeros_like(xyz), PointTruth(labels, labels))
-
-    far, near = cloud(0.004), cloud(-0.004)
-    eyes = [(5.0, 0.0, 0.0), (-0.5, 0.0, 0.0)]  # far's camera 5 m away, near's 0.5 m
-    np.testing.assert_allclose(np.sort(fuse([far, near], 0.02, eyes).xyz, axis=0), np.sort(near.xyz, axis=0),
-                               atol=1e-6)
-    np.testing.assert_allclose(np.sort(fuse([far, near], 0.02).xyz, axis=0), np.sort(far.xyz, axis=0), atol=1e-6)
-
-
 def test_cloud_save_load_round_trip_and_bad_files(tmp_path):
     from houseditto.errors import InputFileError
 

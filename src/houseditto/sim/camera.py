@@ -163,12 +163,9 @@ def voxel_downsample(cloud: PointCloud, voxel_m: float = VOXEL_SIZE_M) -> PointC
     return cloud.subset(np.sort(first))
 
 
-def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M, eyes=None) -> PointCloud:
-    """Concatenate world-frame clouds and voxel-downsample them; with ``eyes`` (one camera position (3,)
-    per cloud) each voxel keeps the point nearest its camera (a depth camera's error grows with range),
-    else the first in input order."""
-    keep = [i for i, c in enumerate(clouds) if len(c)]
-    clouds = [clouds[i] for i in keep]
+def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
+    """Concatenate world-frame clouds and voxel-downsample them."""
+    clouds = [c for c in clouds if len(c)]
     if not clouds:
         return PointCloud(np.zeros((0, 3)), np.zeros((0, 3)), PointTruth(np.zeros(0, np.int32),
                                                                         np.zeros(0, np.int32)))
@@ -178,9 +175,4 @@ def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M, eyes=None) -> 
     if all(c.truth is not None for c in clouds):
         truth = PointTruth(np.concatenate([c.truth.object_index for c in clouds]),
                            np.concatenate([c.truth.part_index for c in clouds]), clouds[0].truth.joints)
-    fused = PointCloud(xyz, rgb, truth)
-    if eyes is not None:
-        ranges = np.concatenate([np.linalg.norm(c.xyz - np.asarray(eyes[i], np.float64), axis=1)
-                                 for i, c in zip(keep, clouds)])
-        fused = fused.subset(np.argsort(ranges, kind="stable"))
-    return voxel_downsample(fused, voxel_m)
+    return voxel_downsample(PointCloud(xyz, rgb, truth), voxel_m)

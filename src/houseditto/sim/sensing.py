@@ -10,7 +10,6 @@ room's (``stride_m``, ``height_m`` above the survey's floor, ``yaws`` each) over
 footprint widened by ``close_margin_m``, keeping the eyes at least ``close_clearance_m`` from any seen
 object. The scan is fused from the close views (the survey's when no eye is free): a depth camera's
 error grows with range², and the survey ring stands 4-6 m from the middle of a large scene.
-Fusion keeps, per voxel, the measurement nearest its camera (:func:`~houseditto.sim.camera.fuse`).
 """
 
 from __future__ import annotations
@@ -177,7 +176,7 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
             views = [capture(world, c, noise, rng, cfg.frames)
                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
             cams, renders = close, renders + len(close)
-    fused = fuse(views, cfg.voxel_m, [c.eye for c in cams])
+    fused = fuse(views, cfg.voxel_m)
     meta = {"viewpoints": [list(c.eye) for c in cams], "voxel_m": cfg.voxel_m, "renders": renders,
             "resolution": [cfg.width, cfg.height], "noise": None if noise is None else vars(noise),
             "scene": world.scene.name}
