@@ -5,11 +5,12 @@ Scene scan viewpoints (chosen to cover rooms with few renders): in every room, e
 106° horizontal field of view, so neighbouring views overlap), pitched 20° down with a 90° vertical
 field of view: from the floor at the walls up to ~2.3 m wall cabinets at 2 m range. Scenes without
 rooms (user ``scene.json``) are scanned in two passes: a *survey* ring of 8 eyes around their bounding
-box at two heights looking in, then *close* eyes placed from what the survey saw: the same grid as a
-room's (``stride_m``, ``height_m`` above the survey's floor, ``yaws`` each) over the seen objects'
+box at two heights looking in, then *close* eyes placed from what the survey saw: a grid like a
+room's (``close_stride_m`` apart, ``height_m`` above the survey's floor, ``yaws`` each) over the seen objects'
 footprint widened by ``close_margin_m``, keeping the eyes at least ``close_clearance_m`` from any seen
-object. The scan is fused from the close views (the survey's when no eye is free): a depth camera's
-error grows with range², and the survey ring stands 4-6 m from the middle of a large scene.
+object. The scan is fused from the close views, filled by the survey's points where no close view saw
+a surface within ``fill_m`` (the survey alone when no eye is free): a depth camera's error grows with
+range², and the survey ring stands 4-6 m from the middle of a large scene.
 """
 
 from __future__ import annotations
@@ -46,6 +47,12 @@ class ScanConfig:
     frames: int = 8
     """Depth frames averaged per view by the camera at rest (:func:`~houseditto.sim.camera.capture`;
     0.27 s at 30 fps): independent depth noise shrinks by √frames. No effect on exact renders."""
+    fill_m: float = 0.1
+    """Scenes without rooms: survey points farther than this (m) from every close point fill what the
+    close views missed (a face no close eye sees); nearer ones are the same surfaces, seen from farther."""
+    close_stride_m: float = 1.0
+    """Scenes without rooms: spacing (m) of the close eyes' grid (finer than a room's: free-standing
+    objects are seen from every side)."""
     close_margin_m: float = 1.0
     """Scenes without rooms: the close eyes' grid covers the survey's objects widened by this (m)."""
     close_clearance_m: float = 0.5
@@ -126,7 +133,7 @@ def close_viewpoints(survey: np.ndarray, cfg: ScanConfig = ScanConfig()) -> list
     if len(occupied) == 0:
         return []
     lo, hi = occupied.min(axis=0) - cfg.close_margin_m, occupied.max(axis=0) + cfg.close_margin_m
-    xs, ys = _grid_1d(lo[0], hi[0], cfg.stride_m), _grid_1d(lo[1], hi[1], cfg.stride_m)
+    xs, ys = _grid_1d(lo[0], hi[0], cfg.close_stride_m), _grid_1d(lo[1], hi[1], cfg.close_stride_m)
     grid = np.array([(x, y) for x in xs for y in ys])
     free = cKDTree(occupied).query(grid)[0] >= cfg.close_clearance_m
     eyes = np.column_stack([grid[free], np.full(int(free.sum()), height)])
@@ -171,11 +178,17 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
              for c in tqdm(cams, desc="scan", unit="view", disable=not progress)]
     renders = len(cams)
     if not world.scene.meta.get("rooms"):
-        close = close_viewpoints(fuse(views, cfg.voxel_m).xyz, cfg)
+        survey = fuse(views, cfg.voxel_m)
+        close = close_viewpoints(survey.xyz, cfg)
         if close:
             views = [capture(world, c, noise, rng, cfg.frames)
                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
-            cams, renders = close, renders + len(close)
+            near = fuse(views, cfg.voxel_m)
+            from scipy.spatial import cKDTree
+
+            gaps = cKDTree(near.xyz).query(survey.xyz, distance_upper_bound=cfg.fill_m)[0] > cfg.fill_m
+            views = [near, survey.subset(np.flatnonzero(gaps))]
+            cams, renders = cams + close, renders + len(close)
     fused = fuse(views, cfg.voxel_m)
     meta = {"viewpoints": [list(c.eye) for c in cams], "voxel_m": cfg.voxel_m, "renders": renders,
             "resolution": [cfg.width, cfg.height], "noise": None if noise is None else vars(noise),
