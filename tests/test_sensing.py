@@ -59,3 +59,30 @@ def test_close_eyes_stand_clear_of_what_the_survey_saw():
         gap = np.linalg.norm(np.maximum(np.abs(eyes[:, :2] - [x, 0.0]) - 0.3, 0.0), axis=1)
         assert gap.min() >= cfg.close_clearance_m - cfg.obstacle_cell_m
     assert close_viewpoints(floor, cfg) == []
+
+
+def test_a_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_path):
+    """Three free-standing objects on a floor slab (a validation-source scene): the close views follow
+    the survey ring, every movable part is seen, and under a depth camera's noise (σ 5 mm at 1 m,
+    growing with range²) the fused scan lies nearer the exact surfaces than the ring's alone."""
+    from scipy.spatial import cKDTree
+
+    from houseditto.sim.camera import capture, fuse, noise_model
+    from houseditto.sim.sensing import TRAINING_SCAN
+    from houseditto.validation_source import write_scene
+
+    write_scene(["cabinet", "chest", "refrigerator"], tmp_path, 7, "s")
+    with PyBulletWorld(load_scene(tmp_path / "scene.json")) as world:
+        ring = scan_viewpoints(world, TRAINING_SCAN)
+        exact = scan_scene(world, TRAINING_SCAN)
+        noisy = scan_scene(world, TRAINING_SCAN, noise_model("depth-5mm"), seed=1)
+        rng = np.random.default_rng(1)
+        ring_only = fuse([capture(world, c, noise_model("depth-5mm"), rng, TRAINING_SCAN.frames) for c in ring],
+                         TRAINING_SCAN.voxel_m)
+        n_parts = len(world.joints)
+    assert exact.meta["renders"] > len(ring) and len(exact.meta["viewpoints"]) == exact.meta["renders"]
+    seen = np.bincount(exact.truth.part_index[exact.truth.part_index >= 0], minlength=n_parts)
+    assert np.all(seen > 20), seen
+    surface = cKDTree(exact.xyz)
+    error = {name: np.median(surface.query(c.xyz)[0]) for name, c in (("close", noisy), ("ring", ring_only))}
+    assert error["close"] < 0.7 * error["ring"], error
