@@ -61,14 +61,15 @@ def test_close_eyes_stand_clear_of_what_the_survey_saw():
     assert close_viewpoints(floor, cfg) == []
 
 
-def test_a_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_path):
-    """Three free-standing objects on a floor slab (a validation-source scene): the close views follow
-    the survey ring, every movable part is seen, and under a depth camera's noise (σ 5 mm at 1 m,
-    growing with range²) the fused scan lies nearer the exact surfaces than the ring's alone."""
+def test_a_noisy_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_path):
+    """Three free-standing objects on a floor slab (a validation-source scene): exact renders leave the
+    survey smooth and the ring is the scan; under a depth camera's noise (σ 5 mm at 1 m, growing with
+    range²) the survey is rough, the close views follow, every movable part is seen, and the fused scan
+    lies nearer the exact surfaces than the ring's alone."""
     from scipy.spatial import cKDTree
 
     from houseditto.sim.camera import capture, fuse, noise_model
-    from houseditto.sim.sensing import TRAINING_SCAN
+    from houseditto.sim.sensing import TRAINING_SCAN, roughness
     from houseditto.validation_source import write_scene
 
     write_scene(["cabinet", "chest", "refrigerator"], tmp_path, 7, "s")
@@ -80,8 +81,10 @@ def test_a_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_path):
         ring_only = fuse([capture(world, c, noise_model("depth-5mm"), rng, TRAINING_SCAN.frames) for c in ring],
                          TRAINING_SCAN.voxel_m)
         n_parts = len(world.joints)
-    assert exact.meta["renders"] > len(ring) and len(exact.meta["viewpoints"]) == exact.meta["renders"]
-    seen = np.bincount(exact.truth.part_index[exact.truth.part_index >= 0], minlength=n_parts)
+    assert roughness(exact.xyz, TRAINING_SCAN) < TRAINING_SCAN.close_roughness_m < roughness(ring_only.xyz)
+    assert exact.meta["renders"] == len(ring) == len(exact.meta["viewpoints"])
+    assert noisy.meta["renders"] > len(ring) and len(noisy.meta["viewpoints"]) == noisy.meta["renders"]
+    seen = np.bincount(noisy.truth.part_index[noisy.truth.part_index >= 0], minlength=n_parts)
     assert np.all(seen > 20), seen
     surface = cKDTree(exact.xyz)
     error = {name: np.median(surface.query(c.xyz)[0]) for name, c in (("close", noisy), ("ring", ring_only))}

@@ -4,13 +4,14 @@ Scene scan viewpoints (chosen to cover rooms with few renders): in every room, e
 ``scan_stride_m`` (default 2.0 m; the reference used 0.5 m) at 1.5 m height, 6 yaws each (60° apart,
 106° horizontal field of view, so neighbouring views overlap), pitched 20° down with a 90° vertical
 field of view: from the floor at the walls up to ~2.3 m wall cabinets at 2 m range. Scenes without
-rooms (user ``scene.json``) are scanned in two passes: a *survey* ring of 8 eyes around their bounding
-box at two heights looking in, then *close* eyes placed from what the survey saw: a grid like a
-room's (``close_stride_m`` apart, ``height_m`` above the survey's floor, ``yaws`` each) over the seen objects'
-footprint widened by ``close_margin_m``, keeping the eyes at least ``close_clearance_m`` from any seen
-object. The scan is fused from the close views, filled by the survey's points where no close view saw
-a surface within ``fill_m`` (the survey alone when no eye is free): a depth camera's error grows with
-range², and the survey ring stands 4-6 m from the middle of a large scene.
+rooms (user ``scene.json``) are scanned from a *survey* ring of 8 eyes around their bounding box at
+two heights looking in and, when the survey is rough (a noisy sensor: ``close_roughness_m``), from
+*close* eyes placed from what the survey saw: a grid like a room's (``close_stride_m`` apart,
+``height_m`` above the survey's floor, ``yaws`` each) over the seen objects' footprint widened by
+``close_margin_m``, each eye at least ``close_clearance_m`` from any seen object. That scan is fused
+from the close views, filled by the survey's points where no close view saw a surface within
+``fill_m``: a depth camera's error grows with range², and the ring stands 4-6 m from the middle of a
+large scene.
 """
 
 from __future__ import annotations
@@ -50,6 +51,15 @@ class ScanConfig:
     fill_m: float = 0.1
     """Scenes without rooms: survey points farther than this (m) from every close point fill what the
     close views missed (a face no close eye sees); nearer ones are the same surfaces, seen from farther."""
+    close_roughness_m: float = 0.002
+    """Scenes without rooms: the close pass is taken when the survey's :func:`roughness` exceeds this (m):
+    smoother, the far views are as good as near ones (exact renders: 0; on the validation source the
+    lightest sensor model of the noise study, ``depth-2mm``, gives 1.4-12 mm). Walking a robot to the
+    close eyes costs minutes; rendering them costs seconds."""
+    roughness_neighbours: int = 12
+    """Neighbours of each point's plane in :func:`roughness`."""
+    roughness_samples: int = 5000
+    """Most points (evenly spaced) :func:`roughness` measures."""
     close_stride_m: float = 1.0
     """Scenes without rooms: spacing (m) of the close eyes' grid (finer than a room's: free-standing
     objects are seen from every side)."""
@@ -110,6 +120,23 @@ def _grid_cameras(eyes: np.ndarray, cfg: ScanConfig) -> list[Camera]:
             d = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
             cams.append(Camera(tuple(eye), tuple(eye + d), cfg.width, cfg.height, cfg.vfov_deg))
     return cams
+
+
+def roughness(xyz: np.ndarray, cfg: ScanConfig = ScanConfig()) -> float:
+    """Median surface roughness (m) of a cloud (N, 3): the RMS distance of each of up to
+    ``roughness_samples`` evenly spaced points' ``roughness_neighbours`` nearest neighbours to their
+    best-fit plane (0 for exact renders of flat faces; depth noise and misaligned views raise it)."""
+    from scipy.spatial import cKDTree
+
+    xyz = np.asarray(xyz, np.float64)
+    k = min(cfg.roughness_neighbours, len(xyz))
+    if k < 4:
+        return 0.0
+    at = np.linspace(0, len(xyz) - 1, min(cfg.roughness_samples, len(xyz))).astype(int)
+    nb = xyz[cKDTree(xyz).query(xyz[at], k=k)[1]]
+    nb = nb - nb.mean(axis=1, keepdims=True)
+    smallest = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", nb, nb))[:, 0]
+    return float(np.median(np.sqrt(np.maximum(smallest, 0.0) / k)))
 
 
 def close_viewpoints(survey: np.ndarray, cfg: ScanConfig = ScanConfig()) -> list[Camera]:
@@ -179,7 +206,7 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
     renders = len(cams)
     if not world.scene.meta.get("rooms"):
         survey = fuse(views, cfg.voxel_m)
-        close = close_viewpoints(survey.xyz, cfg)
+        close = close_viewpoints(survey.xyz, cfg) if roughness(survey.xyz, cfg) > cfg.close_roughness_m else []
         if close:
             views = [capture(world, c, noise, rng, cfg.frames)
                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
