@@ -20,7 +20,7 @@ digest is the noiseless condition's — the same run, not repeated.
 Numbers per condition, pooled over scenes (95% bootstrap intervals over scenes): *parts found* = true
 movable parts matched / true parts, and as a fraction of the noiseless run's; revolute and prismatic
 axis error (deg, mean and median over matched parts), and the revolute mean as a multiple of the
-noiseless one. Targets (issue 20): at σ = 5 mm the revolute axis error ≤ 2× the noiseless one and parts
+noiseless one; tries per part = tried hotspots and coverage grasps / true parts. Targets (issue 20): at σ = 5 mm the revolute axis error ≤ 2× the noiseless one and parts
 found ≥ 90% of the noiseless. Written: ``OUT/noise.md``, ``OUT/noise.json``, ``OUT/noise.png``.
 """
 
@@ -116,11 +116,13 @@ def report(out: Path) -> str:
     """The table from ``out/scenes/*/*.json`` at equal N (the scenes every condition ran)."""
     runs = {c: {p.stem: json.loads(p.read_text()) for p in (out / "scenes" / _slug(c)).glob("*.json")}
             for c in CONDITIONS}
+    runs = {c: r for c, r in runs.items() if r}  # conditions not run at all are left out, not the scenes
     common = sorted(set.intersection(*(set(r) for r in runs.values()))) if runs else []
     lines = ["| condition | scenes | true parts | parts found | × noiseless | revolute axis° mean / median (N) | "
-             "× noiseless | prismatic axis° mean / median (N) |", "|---|---|---|---|---|---|---|---|"]
-    table, base = {}, None
-    for c in CONDITIONS:
+             "× noiseless | prismatic axis° mean / median (N) | tries per part |", "|---" * 9 + "|"]
+    table = {}
+    base = None
+    for c in runs:
         recs = [runs[c][s] for s in common]
         if not recs:
             continue
@@ -132,15 +134,18 @@ def report(out: Path) -> str:
                "found_hi": hi, "revolute_mean": float(np.mean(rev)) if rev else float("nan"),
                "revolute_median": float(np.median(rev)) if rev else float("nan"), "revolute_n": len(rev),
                "prismatic_mean": float(np.mean(pri)) if pri else float("nan"),
-               "prismatic_median": float(np.median(pri)) if pri else float("nan"), "prismatic_n": len(pri)}
-        base = base or row
-        row["found_vs_noiseless"] = row["found"] / base["found"] if base["found"] else float("nan")
-        row["revolute_vs_noiseless"] = row["revolute_mean"] / base["revolute_mean"]
+               "prismatic_median": float(np.median(pri)) if pri else float("nan"), "prismatic_n": len(pri),
+               "tries_per_part": sum(r["tried"] for r in recs) / max(1, sum(r["true_parts"] for r in recs))}
+        if c == "none":
+            base = row
+        nan = float("nan")
+        row["found_vs_noiseless"] = row["found"] / base["found"] if base and base["found"] else nan
+        row["revolute_vs_noiseless"] = row["revolute_mean"] / base["revolute_mean"] if base else nan
         table[c] = row
         lines.append(f"| {c} | {row['scenes']} | {row['true_parts']} | {v:.2f} [{lo:.2f}, {hi:.2f}] | "
                      f"{row['found_vs_noiseless']:.2f} | {row['revolute_mean']:.2f} / {row['revolute_median']:.2f} "
                      f"({row['revolute_n']}) | {row['revolute_vs_noiseless']:.2f} | {row['prismatic_mean']:.2f} / "
-                     f"{row['prismatic_median']:.2f} ({row['prismatic_n']}) |")
+                     f"{row['prismatic_median']:.2f} ({row['prismatic_n']}) | {row['tries_per_part']:.2f} |")
     text = "\n".join(lines)
     atomic_write_text(out / "noise.md", text + "\n")
     atomic_write_json(out / "noise.json", {"scenes": common, "table": table})
