@@ -20,8 +20,9 @@ digest is the noiseless condition's — the same run, not repeated.
 Numbers per condition, pooled over scenes (95% bootstrap intervals over scenes): *parts found* = true
 movable parts matched / true parts, and as a fraction of the noiseless run's; revolute and prismatic
 axis error (deg, mean and median over matched parts), and the revolute mean as a multiple of the
-noiseless one; tries per part = tried hotspots and coverage grasps / true parts. Targets (issue 20): at σ = 5 mm the revolute axis error ≤ 2× the noiseless one and parts
-found ≥ 90% of the noiseless. Written: ``OUT/noise.md``, ``OUT/noise.json``, ``OUT/noise.png``.
+noiseless one; tries per part = tried hotspots and coverage grasps / true parts. Targets (issue 20):
+at σ = 5 mm the revolute axis error ≤ 2× the noiseless one and parts found ≥ 90% of the noiseless.
+Written: ``OUT/noise.md``, ``OUT/noise.json``, ``OUT/noise.png``.
 """
 
 from __future__ import annotations
