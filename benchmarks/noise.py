@@ -101,15 +101,15 @@ def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless
     left = []
     for job in jobs:
         condition, scene, out_file = job
-        found = [Path(d) / f"{Path(scene).name}.json" for d in dirs]
-        rec = next((json.loads(f.read_text()) for f in found if f.is_file()), None)
-        if CONDITIONS[condition] or rec is None or rec.get("digest") != noiseless_digest:
+        source = next((f for f in (Path(d) / f"{Path(scene).name}.json" for d in dirs) if f.is_file()), None)
+        rec = json.loads(source.read_text()) if source and not CONDITIONS[condition] else None
+        if rec is None or rec.get("digest") != noiseless_digest:
             left.append(job)
             continue
         keys = ("true_parts", "found", "predicted", "true_revolute", "true_prismatic", "axis_deg", "tried")
         atomic_write_json(out_file, {"condition": condition, "digest": noiseless_digest,
                                      "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
-                                     **{k: rec[k] for k in keys}, "from": str(next(f for f in found if f.is_file()))})
+                                     **{k: rec[k] for k in keys}, "from": str(source)})
     return left
 
 
