@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, point_line_distance
-from houseditto.geometry import estimate_normals, icp, icp_starts, kabsch, screw_from_motion
+from houseditto.geometry import estimate_normals, icp, icp_starts, kabsch, nn_tree, screw_from_motion
 
 
 def _slab(rng, n=3000):
@@ -140,3 +140,23 @@ def test_normals_face_the_cameras_that_see_them_not_the_nearest():
     assert np.mean(n[:600, 0] < 0) > 0.97
     centre = (lo + hi) / 2
     assert np.mean(np.einsum("ni,ni->n", n, xyz - centre) > 0) > 0.95  # every face: out of the box
+
+
+def test_nn_tree_answers_as_scipys_default_tree():
+    """The faster tree layout changes which cells a search visits, never the answer: on a scan-like
+    cloud (a dense slab, duplicated points) queried from on and far off its surface, the k nearest
+    distances and every ball are SciPy's."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(3)
+    slab = np.column_stack([rng.uniform(0, 1, 6000), rng.uniform(0, 0.5, 6000), rng.normal(0, 0.002, 6000)])
+    cloud = np.concatenate([slab, slab[:500]])  # duplicates, as fused views leave them
+    queries = np.concatenate([slab[::7] + rng.normal(0, 0.01, (len(slab[::7]), 3)),
+                              rng.uniform(-1, 2, (500, 3))])
+    ours, ref = nn_tree(cloud), cKDTree(cloud)
+    for k in (1, 8):
+        np.testing.assert_array_equal(ours.query(queries, k=k)[0], ref.query(queries, k=k)[0])
+    np.testing.assert_array_equal(ours.query(queries, distance_upper_bound=0.05)[0],
+                                  ref.query(queries, distance_upper_bound=0.05)[0])
+    for q in queries[::97]:
+        assert sorted(ours.query_ball_point(q, 0.1)) == sorted(ref.query_ball_point(q, 0.1))

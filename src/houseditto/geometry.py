@@ -12,6 +12,18 @@ import numpy as np
 from houseditto.conventions import PRISMATIC, REVOLUTE
 
 
+def nn_tree(points: np.ndarray):
+    """A k-d tree (:class:`scipy.spatial.cKDTree`) of ``points`` (N, 3) for exact nearest-neighbour
+    queries, built by the sliding-midpoint rule without shrinking cells to their points
+    (``balanced_tree=False, compact_nodes=False``): on scan clouds a query from off the surface (an ICP
+    start turned away, a moved part) searches several times fewer cells than in SciPy's default tree —
+    on 37 val interactions (``benchmarks/geometry_speed.py``'s) the geometric stage ran 1.38× faster,
+    every estimate identical."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points, balanced_tree=False, compact_nodes=False)
+
+
 def kabsch(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least-squares rotation (3, 3) and translation (3,) mapping ``src`` (M, 3) onto ``dst``
     (M, 3); batched, ``src`` and ``dst`` (S, M, 3) and ``weights`` (M,) or (S, M) give (S, 3, 3) and (S, 3)."""
@@ -51,7 +63,7 @@ def icp(src: np.ndarray, dst: np.ndarray, init_r=None, init_t=None, iterations: 
 
     ``anchor = (a_src (3,), a_dst (3,), weight)`` adds one known correspondence (e.g. the gripper's
     contact point before and after a pull) carrying ``weight`` of the total weight; it pins the
-    in-plane sliding that flat fronts otherwise allow. ``tree``: a prebuilt ``cKDTree(dst)``.
+    in-plane sliding that flat fronts otherwise allow. ``tree``: a prebuilt ``nn_tree(dst)``.
     ``rotate=False`` keeps ``init_r`` and fits the translation alone (a prismatic hypothesis: Kabsch
     on the pairs of a flat symmetric panel can jump to the 180° flip that maps it onto itself).
     """
@@ -67,11 +79,9 @@ def icp_starts(src: np.ndarray, dst: np.ndarray, starts, iterations: int = 50, t
     query and one batched Kabsch per iteration for all the starts still moving (a start stops when its
     error changes by less than ``tol_m``, as :func:`icp` alone would). Same arguments as :func:`icp`;
     one :class:`IcpResult` per start, in order."""
-    from scipy.spatial import cKDTree
-
     src = np.asarray(src, dtype=np.float64)
     dst = np.asarray(dst, dtype=np.float64)
-    tree = cKDTree(dst) if tree is None else tree
+    tree = nn_tree(dst) if tree is None else tree
     r = np.array([np.asarray(m[0], dtype=np.float64) for m in starts]).reshape(-1, 3, 3)
     t = np.array([np.asarray(m[1], dtype=np.float64) for m in starts]).reshape(-1, 3)
     keep_n = max(3, int(len(src) * (1.0 - trim)))
@@ -172,19 +182,17 @@ def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndar
     behind the face), else the nearest one. ``at``: indices of the points to compute (default all);
     returns (len(at), 3) — and, ``with_curvature``, each neighbourhood's surface variation
     λ₀ / (λ₀ + λ₁ + λ₂) (0 on a plane, 1/3 at most; high at creases and corners)."""
-    from scipy.spatial import cKDTree
-
     xyz = np.asarray(xyz, dtype=np.float64)
     at = np.arange(len(xyz)) if at is None else np.asarray(at)
     query = xyz[at]
     k = min(k, len(xyz))
-    dist, idx = cKDTree(xyz).query(query, k=k)
+    dist, idx = nn_tree(xyz).query(query, k=k)
     nb = xyz[idx] - xyz[idx].mean(axis=1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", nb, nb)
     vals, vecs = np.linalg.eigh(cov)
     normals = vecs[:, :, 0]
     eyes = np.unique(np.asarray(eyes, dtype=np.float64).reshape(-1, 3), axis=0)
-    toward = eyes[cKDTree(eyes).query(query)[1]] - query
+    toward = eyes[nn_tree(eyes).query(query)[1]] - query
     if len(eyes) > 1 and len(query):
         spacing = float(np.median(dist[:, min(4, k - 1)])) if k > 1 else 0.01  # ≈ the sampling step
         seen = seen_from(xyz, at, eyes, max(spacing, 1e-4))

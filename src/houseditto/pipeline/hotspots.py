@@ -47,11 +47,11 @@ class Hotspot:
 
 def point_nms(xyz: np.ndarray, scores: np.ndarray, cfg: NMSConfig = NMSConfig()) -> np.ndarray:
     """Indices of the kept points, best first."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     order = np.argsort(-scores, kind="stable")
     order = order[scores[order] >= cfg.min_score]
-    tree = cKDTree(xyz)
+    tree = nn_tree(xyz)
     alive = np.ones(len(xyz), bool)
     kept = []
     for i in order:

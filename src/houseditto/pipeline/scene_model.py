@@ -155,11 +155,11 @@ class SceneModel:
 
 def near_segments(points: np.ndarray, parts: list[DiscoveredPart], radius_m: float) -> np.ndarray:
     """(len(points),) bool: within ``radius_m`` of some part's segment (world frame)."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     near = np.zeros(len(points), bool)
     for p in parts:
-        near |= cKDTree(p.segment_xyz).query(points, distance_upper_bound=radius_m)[0] <= radius_m
+        near |= nn_tree(p.segment_xyz).query(points, distance_upper_bound=radius_m)[0] <= radius_m
     return near
 
 

@@ -28,12 +28,12 @@ def changed_points(b: np.ndarray, a: np.ndarray, c0, c1, cfg: GeometryConfig) ->
     """(before, after) masks: points within ``reach_m`` of their cloud's contact (``c0``, ``c1`` (3,))
     and off the floor with no counterpart within ``change_m`` in the other cloud — what moved, seen
     without a network."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     def side(src, dst, contact):
         out = np.zeros(len(src), bool)
         near = np.flatnonzero((np.linalg.norm(src - contact, axis=1) < cfg.reach_m) & off_floor(src, cfg))
-        out[near] = cKDTree(dst).query(src[near], distance_upper_bound=cfg.change_m)[0] > cfg.change_m
+        out[near] = nn_tree(dst).query(src[near], distance_upper_bound=cfg.change_m)[0] > cfg.change_m
         return out
 
     return side(b, a, c0), side(a, b, c1)
@@ -44,9 +44,10 @@ def _components(pts: np.ndarray, link_m: float):
     their k-d tree."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
 
-    tree = cKDTree(pts)
+    from houseditto.geometry import nn_tree
+
+    tree = nn_tree(pts)
     pairs = tree.query_pairs(link_m, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
     return connected_components(graph, directed=False)[1], tree
@@ -71,7 +72,7 @@ def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, li
     """``core`` plus the pieces of ``extra`` (connected through ``link_m``) that come within
     ``attach_m`` (m) of ``core`` or of a piece already attached — a drawer's tray seen past the shadow
     its front casts, in the pieces its own walls cut it into."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     idx = np.flatnonzero(extra & ~core)
     if len(idx) == 0 or not core.any():
@@ -81,7 +82,7 @@ def attached_components(xyz: np.ndarray, core: np.ndarray, extra: np.ndarray, li
     pending = np.ones(labels.max() + 1, bool)
     while frontier.any() and pending.any():
         gap = np.full(len(pending), np.inf)
-        np.minimum.at(gap, labels, cKDTree(xyz[frontier]).query(xyz[idx], distance_upper_bound=attach_m)[0])
+        np.minimum.at(gap, labels, nn_tree(xyz[frontier]).query(xyz[idx], distance_upper_bound=attach_m)[0])
         new = pending & (gap <= attach_m)
         pending &= ~new
         frontier = np.zeros_like(core)
@@ -124,12 +125,12 @@ class MotionEvidence(NamedTuple):
 
 def segmentation_cache(b: np.ndarray, a: np.ndarray, cfg: GeometryConfig) -> tuple:
     """What a segmentation needs of two clouds whatever the motion: their trees
-    ``(cKDTree(a), cKDTree(b))`` and each point's distance to the other cloud (clipped at ``clip_m``:
+    ``(nn_tree(a), nn_tree(b))`` and each point's distance to the other cloud (clipped at ``clip_m``:
     farther, neither explanation fits), ``[before (N_b,), after (N_a,)]``."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     bound = cfg.clip_m
-    tree_a, tree_b = cKDTree(a), cKDTree(b)
+    tree_a, tree_b = nn_tree(a), nn_tree(b)
     still = [np.minimum(tree.query(src, distance_upper_bound=bound)[0], bound)
              for src, tree in ((b, tree_a), (a, tree_b))]
     return (tree_a, tree_b), still

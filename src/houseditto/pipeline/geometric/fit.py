@@ -19,11 +19,11 @@ def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig):
     (within ``inlier_m``) *and* that staying put explains worse (by ``margin_m``) — how much of the
     scene the motion accounts for as a moving part. Batched: ``R`` (S, 3, 3) and ``t`` (S, 3) give
     the (S,) scores, in one k-d tree query."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     near = b[(np.linalg.norm(b - c0, axis=1) < cfg.reach_m) & off_floor(b, cfg)]
     pts = near[_evenly(len(near), cfg.score_samples)] if len(near) else near
-    tree = cKDTree(a)
+    tree = nn_tree(a)
     d_still = tree.query(pts, distance_upper_bound=cfg.clip_m)[0]
 
     def score(r, t):
@@ -56,12 +56,10 @@ def _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg: GeometryConfig, ancho
     ICP from the contact's displacement, the starts of :func:`~houseditto.geometry.motion_starts` and
     their coarse anchored ICP (at most ``max_rotation_deg``), the one that explains most of the scene,
     near-ties (``start_tie``) going to the smaller rotation."""
-    from scipy.spatial import cKDTree
-
-    from houseditto.geometry import icp, icp_starts, motion_starts, rotation_angle
+    from houseditto.geometry import icp, icp_starts, motion_starts, nn_tree, rotation_angle
 
     src = b[mb][_evenly(int(mb.sum()), cfg.start_samples)]
-    tree = cKDTree(a[ma])
+    tree = nn_tree(a[ma])
     slide = icp(src, a[ma], np.eye(SPACE_DIM), c1 - c0, iterations=cfg.start_iterations, inlier_m=cfg.inlier_m,
                 anchor=anchor, tree=tree, rotate=False)
     starts = motion_starts(src, c0, c1, cfg.start_angles_deg, extra_starts)

@@ -29,14 +29,14 @@ def refinement_grasp(est: JointEstimate, before_xyz: np.ndarray, after_xyz: np.n
     point of the before cloud (within ``consistent_m``) are preferred: interior surfaces revealed by
     the opening are not the part. When too few qualify (a poor first estimate), any mobile point
     does — a new round is how it gets better."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
     if est.mobile_before.sum() < cfg.min_mobile_points:
         return None
     r, t = motion_of(est)
     mobile = np.flatnonzero(est.mobile_after)
     back = (after_xyz[mobile].astype(np.float64) - t) @ r
-    consistent = mobile[cKDTree(before_xyz[est.mobile_before]).query(back)[0] < cfg.consistent_m]
+    consistent = mobile[nn_tree(before_xyz[est.mobile_before]).query(back)[0] < cfg.consistent_m]
     mobile = consistent if len(consistent) >= cfg.min_mobile_points else mobile
     if len(mobile) < cfg.min_mobile_points:
         return None

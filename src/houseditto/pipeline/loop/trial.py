@@ -43,10 +43,10 @@ class TrialOutcome:
 
 def cloud_changed(before_xyz: np.ndarray, after_xyz: np.ndarray, cfg: ExploreConfig) -> bool:
     """Whether ≥ ``changed_points`` points of either cloud have no counterpart within ``changed_m``."""
-    from scipy.spatial import cKDTree
+    from houseditto.geometry import nn_tree
 
-    gone = cKDTree(after_xyz).query(before_xyz, distance_upper_bound=cfg.changed_m)[0] > cfg.changed_m
-    new = cKDTree(before_xyz).query(after_xyz, distance_upper_bound=cfg.changed_m)[0] > cfg.changed_m
+    gone = nn_tree(after_xyz).query(before_xyz, distance_upper_bound=cfg.changed_m)[0] > cfg.changed_m
+    new = nn_tree(before_xyz).query(after_xyz, distance_upper_bound=cfg.changed_m)[0] > cfg.changed_m
     return int(gone.sum()) + int(new.sum()) >= cfg.changed_points
 
 
