@@ -18,7 +18,9 @@ def nn_tree(points: np.ndarray):
     (``balanced_tree=False, compact_nodes=False``): on scan clouds a query from off the surface (an ICP
     start turned away, a moved part) searches several times fewer cells than in SciPy's default tree —
     on 37 val interactions (``benchmarks/geometry_speed.py``'s) the geometric stage ran 1.38× faster,
-    every estimate identical."""
+    every estimate identical. The geometric stage and the loop's change tests use it; a ball query's
+    points come out in an order that depends on the layout, so where that order feeds a random draw
+    (the verifier's crops) SciPy's default tree stays."""
     from scipy.spatial import cKDTree
 
     return cKDTree(points, balanced_tree=False, compact_nodes=False)

@@ -26,9 +26,9 @@ class MatchConfig:
 def match_parts(parts, scan_xyz: np.ndarray, scan_part_index: np.ndarray,
                 cfg: MatchConfig = MatchConfig()) -> list[int]:
     """For each discovered part, the index of its ground-truth joint (−1: none)."""
-    from houseditto.geometry import nn_tree
+    from scipy.spatial import cKDTree
 
-    tree = nn_tree(scan_xyz)
+    tree = cKDTree(scan_xyz)
     out = []
     for p in parts:
         d, idx = tree.query(p.segment_xyz, distance_upper_bound=cfg.max_m)

@@ -73,9 +73,9 @@ def predict_affordance(model, cloud: PointCloud, cfg: BlockConfig = BlockConfig(
     """(N,) float32 affordance probability of every point of ``cloud`` (world frame); unset
     ``cfg`` fields are the model's (:meth:`BlockConfig.for_model`)."""
     import torch
+    from scipy.spatial import cKDTree
     from tqdm import tqdm
 
-    from houseditto.geometry import nn_tree
     from houseditto.sim.camera import voxel_downsample
 
     cfg = cfg.for_model(model)
@@ -101,7 +101,7 @@ def predict_affordance(model, cloud: PointCloud, cfg: BlockConfig = BlockConfig(
                 inputs.append(np.concatenate([local, rgb[pick]], 1))
             logits = model(torch.from_numpy(np.stack(inputs).astype(np.float32))).numpy()
             for (c, inside), pick, lg in zip(batch, picks, logits):
-                _, nn_idx = nn_tree(xyz[pick]).query(xyz[inside], k=cfg.neighbours)
+                _, nn_idx = cKDTree(xyz[pick]).query(xyz[inside], k=cfg.neighbours)
                 spread = lg[nn_idx].mean(axis=1)
                 off = np.abs(xyz[inside, :2] - c).max(axis=1) / (cfg.block_m / 2)
                 w = np.clip(1.0 - off, cfg.edge_weight, 1.0)  # trust block centres more than their edges
@@ -110,5 +110,5 @@ def predict_affordance(model, cloud: PointCloud, cfg: BlockConfig = BlockConfig(
     covered = weight_sum > 0
     prob_vox = np.zeros(len(xyz), np.float32)
     prob_vox[covered] = 1.0 / (1.0 + np.exp(-logit_sum[covered] / weight_sum[covered]))
-    _, nearest = nn_tree(xyz).query(cloud.xyz)
+    _, nearest = cKDTree(xyz).query(cloud.xyz)
     return prob_vox[nearest]

@@ -47,11 +47,11 @@ class Hotspot:
 
 def point_nms(xyz: np.ndarray, scores: np.ndarray, cfg: NMSConfig = NMSConfig()) -> np.ndarray:
     """Indices of the kept points, best first."""
-    from houseditto.geometry import nn_tree
+    from scipy.spatial import cKDTree
 
     order = np.argsort(-scores, kind="stable")
     order = order[scores[order] >= cfg.min_score]
-    tree = nn_tree(xyz)
+    tree = cKDTree(xyz)
     alive = np.ones(len(xyz), bool)
     kept = []
     for i in order:

@@ -155,11 +155,11 @@ class SceneModel:
 
 def near_segments(points: np.ndarray, parts: list[DiscoveredPart], radius_m: float) -> np.ndarray:
     """(len(points),) bool: within ``radius_m`` of some part's segment (world frame)."""
-    from houseditto.geometry import nn_tree
+    from scipy.spatial import cKDTree
 
     near = np.zeros(len(points), bool)
     for p in parts:
-        near |= nn_tree(p.segment_xyz).query(points, distance_upper_bound=radius_m)[0] <= radius_m
+        near |= cKDTree(p.segment_xyz).query(points, distance_upper_bound=radius_m)[0] <= radius_m
     return near
 
 

@@ -87,8 +87,7 @@ def hotspot_frame(point: np.ndarray, normal: np.ndarray, eyes: np.ndarray,
 
 def crop_hotspot(tree, xyz: np.ndarray, rgb: np.ndarray, point: np.ndarray, normal: np.ndarray,
                  eyes: np.ndarray, cfg: CropConfig) -> np.ndarray:
-    """(M, 7) float32: every scan point in the hotspot's window (``tree``: an
-    :func:`~houseditto.geometry.nn_tree` of ``xyz``)."""
+    """(M, 7) float32: every scan point in the hotspot's window (``tree``: a cKDTree of ``xyz``)."""
     reach = float(np.linalg.norm([cfg.half_m, cfg.half_m, max(abs(d) for d in cfg.depth_m)]))
     near = np.asarray(tree.query_ball_point(point, reach), np.int64)
     rot = hotspot_frame(np.asarray(point, np.float64), np.asarray(normal, np.float64), eyes, cfg)
@@ -111,13 +110,14 @@ class ScanWindows:
     (:func:`crop_hotspot`) of a scene is cut from it, at training and at run time alike."""
 
     def __init__(self, xyz: np.ndarray, rgb: np.ndarray, eyes: np.ndarray, cfg: CropConfig):
-        from houseditto.geometry import nn_tree
+        from scipy.spatial import cKDTree
+
         from houseditto.sim.camera import voxel_downsample
         from houseditto.types import PointCloud
 
         self.cfg, self.eyes = cfg.for_model(), eyes
         vox = voxel_downsample(PointCloud(xyz, rgb), self.cfg.voxel_m)
-        self.xyz, self.rgb, self.tree = vox.xyz, vox.rgb, nn_tree(vox.xyz)
+        self.xyz, self.rgb, self.tree = vox.xyz, vox.rgb, cKDTree(vox.xyz)
 
     def __call__(self, hotspots) -> list:
         """Every point of each hotspot's window."""

@@ -126,14 +126,14 @@ def roughness(xyz: np.ndarray, cfg: ScanConfig = ScanConfig()) -> float:
     """Median surface roughness (m) of a cloud (N, 3): the RMS distance of each of up to
     ``roughness_samples`` evenly spaced points' ``roughness_neighbours`` nearest neighbours to their
     best-fit plane (0 for exact renders of flat faces; depth noise and misaligned views raise it)."""
-    from houseditto.geometry import nn_tree
+    from scipy.spatial import cKDTree
 
     xyz = np.asarray(xyz, np.float64)
     k = min(cfg.roughness_neighbours, len(xyz))
     if k < 4:
         return 0.0
     at = np.linspace(0, len(xyz) - 1, min(cfg.roughness_samples, len(xyz))).astype(int)
-    nb = xyz[nn_tree(xyz).query(xyz[at], k=k)[1]]
+    nb = xyz[cKDTree(xyz).query(xyz[at], k=k)[1]]
     nb = nb - nb.mean(axis=1, keepdims=True)
     smallest = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", nb, nb))[:, 0]
     return float(np.median(np.sqrt(np.maximum(smallest, 0.0) / k)))
@@ -148,7 +148,7 @@ def close_viewpoints(survey: np.ndarray, cfg: ScanConfig = ScanConfig()) -> list
     eyes (a few points scattered by depth noise block nothing)."""
     if len(survey) == 0:
         return []
-    from houseditto.geometry import nn_tree
+    from scipy.spatial import cKDTree
 
     z = survey[:, 2]
     bins = np.floor((z - z.min()) / cfg.obstacle_cell_m).astype(np.int64)
@@ -162,7 +162,7 @@ def close_viewpoints(survey: np.ndarray, cfg: ScanConfig = ScanConfig()) -> list
     lo, hi = occupied.min(axis=0) - cfg.close_margin_m, occupied.max(axis=0) + cfg.close_margin_m
     xs, ys = _grid_1d(lo[0], hi[0], cfg.close_stride_m), _grid_1d(lo[1], hi[1], cfg.close_stride_m)
     grid = np.array([(x, y) for x in xs for y in ys])
-    free = nn_tree(occupied).query(grid)[0] >= cfg.close_clearance_m
+    free = cKDTree(occupied).query(grid)[0] >= cfg.close_clearance_m
     eyes = np.column_stack([grid[free], np.full(int(free.sum()), height)])
     return _grid_cameras(eyes, cfg)
 
@@ -211,9 +211,9 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
             views = [capture(world, c, noise, rng, cfg.frames)
                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
             near = fuse(views, cfg.voxel_m)
-            from houseditto.geometry import nn_tree
+            from scipy.spatial import cKDTree
 
-            gaps = nn_tree(near.xyz).query(survey.xyz, distance_upper_bound=cfg.fill_m)[0] > cfg.fill_m
+            gaps = cKDTree(near.xyz).query(survey.xyz, distance_upper_bound=cfg.fill_m)[0] > cfg.fill_m
             views = [near, survey.subset(np.flatnonzero(gaps))]
             cams, renders = cams + close, renders + len(close)
     fused = fuse(views, cfg.voxel_m)

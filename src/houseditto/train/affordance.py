@@ -88,8 +88,9 @@ def evaluate_blocks(model, loader) -> dict:
 
 def hotspot_precision_proxy(model, val_roots, n_scenes: int) -> dict:
     """Hotspots on val scans judged by the nearest tried point within 5 cm (no simulation)."""
+    from scipy.spatial import cKDTree
+
     from houseditto.data.storage import dataset_seeds, load_shard
-    from houseditto.geometry import nn_tree
     from houseditto.pipeline.affordance_map import predict_affordance
     from houseditto.pipeline.hotspots import point_nms
     from houseditto.types import PointCloud
@@ -104,7 +105,7 @@ def hotspot_precision_proxy(model, val_roots, n_scenes: int) -> dict:
             tried = z["aff_xyz"][z["aff_try_index"]]
             if len(keep) == 0:
                 continue
-            d, j = nn_tree(tried).query(z["aff_xyz"][keep])
+            d, j = cKDTree(tried).query(z["aff_xyz"][keep])
             near = d < 0.05
             judged += int(near.sum())
             hits += int(z["aff_try_label"][j[near]].sum())

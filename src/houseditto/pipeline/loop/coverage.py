@@ -100,10 +100,9 @@ def planar_regions(xyz: np.ndarray, normals: np.ndarray, cfg: CoverageConfig,
     bending more than ``max_curvature`` link to nothing)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
 
-    from houseditto.geometry import nn_tree
-
-    pairs = nn_tree(xyz).query_pairs(cfg.link_m, output_type="ndarray")
+    pairs = cKDTree(xyz).query_pairs(cfg.link_m, output_type="ndarray")
     if len(pairs) == 0:
         return np.arange(len(xyz))
     if curvature is not None:
@@ -196,7 +195,9 @@ def _tile(xyz, normals, scores, idx, across, up, cfg: CoverageConfig) -> Tile:
 def coverage_tiles(scan_xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, cfg: CoverageConfig) -> list[Tile]:
     """Tiles of a scan (N, 3) m with its affordance ``scores`` (N,), seen from ``eyes`` (V, 3); the
     grasps' ``index`` refers to the thinned scan, their ``score`` is the map's there."""
-    from houseditto.geometry import estimate_normals, nn_tree
+    from scipy.spatial import cKDTree
+
+    from houseditto.geometry import estimate_normals
     from houseditto.sim.camera import voxel_downsample
     from houseditto.types import PointCloud
 
@@ -204,5 +205,5 @@ def coverage_tiles(scan_xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, c
     if len(vox) < cfg.normal_neighbours:
         return []
     normals, curvature = estimate_normals(vox, eyes, k=cfg.normal_neighbours, with_curvature=True)
-    vox_scores = np.asarray(scores, np.float64)[nn_tree(scan_xyz).query(vox)[1]]
+    vox_scores = np.asarray(scores, np.float64)[cKDTree(scan_xyz).query(vox)[1]]
     return region_tiles(vox, normals, vox_scores, cfg, curvature)
