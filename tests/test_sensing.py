@@ -68,8 +68,9 @@ def test_a_noisy_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_
     lies nearer the exact surfaces than the ring's alone."""
     from scipy.spatial import cKDTree
 
+    from houseditto.geometry import roughness
     from houseditto.sim.camera import capture, fuse, noise_model
-    from houseditto.sim.sensing import TRAINING_SCAN, roughness
+    from houseditto.sim.sensing import TRAINING_SCAN
     from houseditto.validation_source import write_scene
 
     write_scene(["cabinet", "chest", "refrigerator"], tmp_path, 7, "s")
@@ -81,7 +82,7 @@ def test_a_noisy_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_
         ring_only = fuse([capture(world, c, noise_model("depth-5mm"), rng, TRAINING_SCAN.frames) for c in ring],
                          TRAINING_SCAN.voxel_m)
         n_parts = len(world.joints)
-    assert roughness(exact.xyz, TRAINING_SCAN) < TRAINING_SCAN.close_roughness_m < roughness(ring_only.xyz)
+    assert roughness(exact.xyz) < TRAINING_SCAN.close_roughness_m < roughness(ring_only.xyz)
     assert exact.meta["renders"] == len(ring) == len(exact.meta["viewpoints"])
     assert noisy.meta["renders"] > len(ring) and len(noisy.meta["viewpoints"]) == noisy.meta["renders"]
     seen = np.bincount(noisy.truth.part_index[noisy.truth.part_index >= 0], minlength=n_parts)

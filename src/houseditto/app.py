@@ -48,6 +48,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     from houseditto.pipeline.hotspots import save_hotspots
     from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.scene_model import SceneModel, group_objects
+    from houseditto.pipeline.smoothing import smooth_scan
     from houseditto.sim.camera import noise_model
     from houseditto.sim.robot import SimRobot
     from houseditto.viz.scene_views import write_affordance_viewer
@@ -64,7 +65,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     t0 = time.perf_counter()
     with SimRobot(scene, cfg.scan, cfg.observe, noise=noise_model(cfg.noise), seed=cfg.seed) as robot:
         _stage(progress, f"scanning {scene.name}")
-        scan = robot.scan(progress)
+        scan = smooth_scan(robot.scan(progress), cfg.smooth)
         timings["scan_s"] = time.perf_counter() - t0
         _stage(progress, f"affordance on {len(scan):,} points")
         t = time.perf_counter()

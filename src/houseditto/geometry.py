@@ -213,6 +213,39 @@ VISIBILITY_CELL_SPACINGS = 2.5
 """The depth buffer of :func:`seen_from` has cells of this many point spacings at the nearest points."""
 
 
+def _local_planes(xyz: np.ndarray, at: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Of each point ``xyz[at]``'s ``k`` nearest neighbours: their centroid (M, 3), the unit normal of
+    their best-fit plane (M, 3) and the plane's mean squared residual (M,), m²."""
+    nb = xyz[nn_tree(xyz).query(xyz[at], k=k)[1]]
+    centre = nb.mean(axis=1)
+    vals, vecs = np.linalg.eigh(np.einsum("nki,nkj->nij", nb - centre[:, None], nb - centre[:, None]))
+    return centre, vecs[:, :, 0], np.maximum(vals[:, 0], 0.0) / k
+
+
+def roughness(xyz: np.ndarray, neighbours: int = 12, samples: int = 5000) -> float:
+    """Median surface roughness (m) of a cloud (N, 3): the RMS distance of each of up to ``samples``
+    evenly spaced points' ``neighbours`` nearest neighbours to their best-fit plane (0 for exact renders
+    of flat faces; depth noise and misaligned views raise it)."""
+    xyz = np.asarray(xyz, np.float64)
+    k = min(neighbours, len(xyz))
+    if k < 4:
+        return 0.0
+    at = np.linspace(0, len(xyz) - 1, min(samples, len(xyz))).astype(int)
+    return float(np.median(np.sqrt(_local_planes(xyz, at, k)[2])))
+
+
+def project_to_local_planes(xyz: np.ndarray, neighbours: int) -> np.ndarray:
+    """(N, 3): each point moved along its neighbourhood's normal onto the best-fit plane of its
+    ``neighbours`` nearest points (a one-step moving-least-squares projection: depth noise across a
+    surface is averaged away, the surface stays where it is; edges round off by about the spacing)."""
+    xyz = np.asarray(xyz, np.float64)
+    k = min(neighbours, len(xyz))
+    if k < 4:
+        return xyz.copy()
+    centre, normal, _ = _local_planes(xyz, np.arange(len(xyz)), k)
+    return xyz - np.einsum("ni,ni->n", xyz - centre, normal)[:, None] * normal
+
+
 def seen_from(xyz: np.ndarray, at: np.ndarray, eyes: np.ndarray, spacing_m: float) -> np.ndarray:
     """(len(at), V) bool: whether point ``xyz[at]`` is the front-most surface of the cloud ``xyz``
     (N, 3) seen from eye ``v`` — a depth buffer per eye in angular cells of

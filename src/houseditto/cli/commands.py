@@ -196,29 +196,17 @@ def cmd_train_verifier(args) -> int:
 
 
 def cmd_hotspots(args) -> int:
-    import numpy as np
-
+    from houseditto.api import scan_hotspots
     from houseditto.outputs import check_output_file
-    from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.hotspots import NMSConfig, find_hotspots, save_hotspots
-    from houseditto.pipeline.system import SystemConfig, load_affordance, load_verifier
-    from houseditto.scan_io import load_levelled_scan, load_scan
+    from houseditto.pipeline.hotspots import NMSConfig, save_hotspots
+    from houseditto.pipeline.system import SystemConfig
     from houseditto.viz.scene_views import write_affordance_viewer
 
     html = Path(args.html) if args.html else Path(args.out).with_suffix(".html")
     check_output_file(args.out), check_output_file(html)  # before any compute
     system = apply(SystemConfig(), args, ("affordance_weights", "verifier_weights"))
-    affordance, verifier = load_affordance(system.affordance_weights), load_verifier(system)  # bad files fail first
-    scan = load_levelled_scan(args.scan, args.up)[0] if args.level else load_scan(args.scan, args.up)
-    scores = predict_affordance(affordance, scan, progress=not args.quiet)
-    eyes = np.asarray(scan.meta.get("viewpoints") or [[*scan.xyz[:, :2].mean(axis=0), 1.2]])
     cfg = apply(NMSConfig(), args, ("min_score", "radius_m"))
-    if verifier is not None:
-        from houseditto.pipeline.verifier import find_verified_hotspots
-
-        hotspots = find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg)
-    else:
-        hotspots = find_hotspots(scan.xyz, scores, eyes, cfg)
+    scan, scores, hotspots = scan_hotspots(args.scan, args.up, args.level, system, cfg, progress=not args.quiet)
     write_affordance_viewer(scan, scores, hotspots, html, f"hotspots: {Path(args.scan).name}")
     save_hotspots(args.out, hotspots, str(args.scan), cfg, verifier=system.verifier_weights or None)  # last
     say(args, f"wrote {args.out} ({len(hotspots)} hotspots, score ≥ {cfg.min_score}) and {html}")

@@ -15,6 +15,7 @@ import numpy as np
 from houseditto.pipeline.affordance_map import BlockConfig
 from houseditto.pipeline.geometric import GeometryConfig
 from houseditto.pipeline.loop import ExploreConfig
+from houseditto.pipeline.smoothing import SmoothConfig
 from houseditto.pipeline.verifier import VerifyConfig
 from houseditto.sim.sensing import TRAINING_SCAN, ObserveConfig, ScanConfig
 from houseditto.weights import packaged
@@ -28,6 +29,8 @@ class SystemConfig:
     """How the scene is scanned: the training scan preset, so the networks see what they learnt on."""
     observe: ObserveConfig = field(default_factory=ObserveConfig)
     """How a part is observed before and after each pull."""
+    smooth: SmoothConfig = field(default_factory=SmoothConfig)
+    """When a rough (noisy) scan is smoothed before the networks see it."""
     block: BlockConfig = field(default_factory=BlockConfig)
     """How the scan is tiled for the affordance net (block size, points, voxel: the checkpoint's)."""
     explore: ExploreConfig = field(default_factory=ExploreConfig)

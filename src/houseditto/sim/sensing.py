@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from houseditto.conventions import VOXEL_SIZE_M, unit
+from houseditto.geometry import roughness
 from houseditto.sim.camera import Camera, SensorNoise, capture, fuse
 from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
 
@@ -52,14 +53,14 @@ class ScanConfig:
     """Scenes without rooms: survey points farther than this (m) from every close point fill what the
     close views missed (a face no close eye sees); nearer ones are the same surfaces, seen from farther."""
     close_roughness_m: float = 0.002
-    """Scenes without rooms: the close pass is taken when the survey's :func:`roughness` exceeds this (m):
-    smoother, the far views are as good as near ones (exact renders: 0; on the validation source the
-    lightest sensor model of the noise study, ``depth-2mm``, gives 1.4-12 mm). Walking a robot to the
-    close eyes costs minutes; rendering them costs seconds."""
+    """Scenes without rooms: the close pass is taken when the survey's roughness
+    (:func:`~houseditto.geometry.roughness`) exceeds this (m): smoother, the far views are as good as near ones
+    (exact renders: 0; on the validation source the lightest sensor model of the noise study, ``depth-2mm``, gives
+    1.4-12 mm). Walking a robot to the close eyes costs minutes; rendering them costs seconds."""
     roughness_neighbours: int = 12
-    """Neighbours of each point's plane in :func:`roughness`."""
+    """Neighbours of each point's plane in :func:`~houseditto.geometry.roughness`."""
     roughness_samples: int = 5000
-    """Most points (evenly spaced) :func:`roughness` measures."""
+    """Most points (evenly spaced) :func:`~houseditto.geometry.roughness` measures."""
     close_stride_m: float = 1.0
     """Scenes without rooms: spacing (m) of the close eyes' grid (finer than a room's: free-standing
     objects are seen from every side)."""
@@ -120,23 +121,6 @@ def _grid_cameras(eyes: np.ndarray, cfg: ScanConfig) -> list[Camera]:
             d = np.array([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch), np.sin(pitch)])
             cams.append(Camera(tuple(eye), tuple(eye + d), cfg.width, cfg.height, cfg.vfov_deg))
     return cams
-
-
-def roughness(xyz: np.ndarray, cfg: ScanConfig = ScanConfig()) -> float:
-    """Median surface roughness (m) of a cloud (N, 3): the RMS distance of each of up to
-    ``roughness_samples`` evenly spaced points' ``roughness_neighbours`` nearest neighbours to their
-    best-fit plane (0 for exact renders of flat faces; depth noise and misaligned views raise it)."""
-    from scipy.spatial import cKDTree
-
-    xyz = np.asarray(xyz, np.float64)
-    k = min(cfg.roughness_neighbours, len(xyz))
-    if k < 4:
-        return 0.0
-    at = np.linspace(0, len(xyz) - 1, min(cfg.roughness_samples, len(xyz))).astype(int)
-    nb = xyz[cKDTree(xyz).query(xyz[at], k=k)[1]]
-    nb = nb - nb.mean(axis=1, keepdims=True)
-    smallest = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", nb, nb))[:, 0]
-    return float(np.median(np.sqrt(np.maximum(smallest, 0.0) / k)))
 
 
 def close_viewpoints(survey: np.ndarray, cfg: ScanConfig = ScanConfig()) -> list[Camera]:
@@ -206,7 +190,8 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
     renders = len(cams)
     if not world.scene.meta.get("rooms"):
         survey = fuse(views, cfg.voxel_m)
-        close = close_viewpoints(survey.xyz, cfg) if roughness(survey.xyz, cfg) > cfg.close_roughness_m else []
+        rough = roughness(survey.xyz, cfg.roughness_neighbours, cfg.roughness_samples) > cfg.close_roughness_m
+        close = close_viewpoints(survey.xyz, cfg) if rough else []
         if close:
             views = [capture(world, c, noise, rng, cfg.frames)
                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]

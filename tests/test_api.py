@@ -1,0 +1,43 @@
+"""The Python API (houseditto.api) on the recorded cabinet example: a person's scan and pulls."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from houseditto.api import estimate_joint, scan_hotspots
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error
+from houseditto.scan_io import read_cloud_file, to_z_up
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
+
+
+def _pull(i: int) -> dict:
+    rec = json.loads((EXAMPLE / "interactions" / "interactions.json").read_text())["interactions"][i]
+    clouds = {k: read_cloud_file(EXAMPLE / "interactions" / rec[k], "y") for k in ("before", "after")}
+    contacts = {k: to_z_up(np.asarray(rec[k], np.float64)[None], "y")[0] for k in ("contact_before", "contact_after")}
+    return {"before_xyz": clouds["before"].xyz, "after_xyz": clouds["after"].xyz,
+            "before_rgb": clouds["before"].rgb, "after_rgb": clouds["after"].rgb, **contacts}
+
+
+def test_estimate_joint_recovers_the_drawer_and_the_door_of_two_hand_pulls():
+    truth = json.loads((EXAMPLE / "truth.json").read_text())["joints"]
+    for i, (kind, tol_deg) in enumerate(((PRISMATIC, 2.5), (REVOLUTE, 2.5))):
+        est = estimate_joint(**_pull(i))
+        axis = to_z_up(np.asarray(truth[i]["axis"], np.float64)[None], "y")[0]
+        assert est.joint_type == kind == truth[i]["joint_type"]
+        assert np.degrees(axis_angle_error(est.axis, axis)) < tol_deg
+        assert est.state > 0  # turned to the opening the contact shows
+    grey = estimate_joint(**{k: v for k, v in _pull(0).items() if not k.endswith("rgb")})  # no colour given
+    assert grey.joint_type == PRISMATIC
+
+
+def test_scan_hotspots_reads_a_y_up_scan_and_finds_where_the_person_pulled():
+    found = scan_hotspots(EXAMPLE / "scan.ply", up="y")
+    assert len(found.scores) == len(found.scan) and 0.0 <= found.scores.min() <= found.scores.max() <= 1.0
+    assert found.hotspots, "no hotspot on a cabinet with a drawer and a door"
+    pulled = np.array([_pull(i)["contact_before"] for i in range(2)])
+    nearest = np.linalg.norm(np.array([h.point for h in found.hotspots])[:, None] - pulled[None], axis=2).min(axis=0)
+    assert (nearest < 0.25).any(), nearest
