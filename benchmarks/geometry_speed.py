@@ -11,7 +11,9 @@ mean), the ratio to ``default``, mobile IoU and axis errors (deg; mean, median) 
 :class:`~houseditto.pipeline.geometric.GeometryConfig` and with cheaper ones (:data:`CHEAPER`), and
 *plain ICP*: trimmed point-to-point ICP (:func:`houseditto.geometry.icp`) of the before points within
 ``reach_m`` of the contact onto the after cloud, started at the contact's displacement, read as a
-screw (no segmentation, no starts, no acceptance).
+screw (no segmentation, no starts, no acceptance); and *SciPy's default tree*: the shipped estimator
+with every k-d tree built as SciPy builds it by default instead of :func:`houseditto.geometry.nn_tree`'s
+layout (the same answers, so the same estimates: checked, ``identical_to_default``).
 """
 
 from __future__ import annotations
@@ -67,6 +69,28 @@ def plain_icp(s: dict, cfg: GeometryConfig):
                          np.zeros(len(a), bool), "plain icp", 1.0, fit.rmse_m, fit.inlier_ratio)
 
 
+class _ScipyDefaultTree:
+    """Within the block, :func:`houseditto.geometry.nn_tree` builds SciPy's default tree (the modules
+    import it when called, so they all see the swap)."""
+
+    def __enter__(self):
+        import houseditto.geometry as geometry
+
+        self.shipped = geometry.nn_tree
+        geometry.nn_tree = _scipy_tree
+
+    def __exit__(self, *exc):
+        import houseditto.geometry as geometry
+
+        geometry.nn_tree = self.shipped
+
+
+def _scipy_tree(points):
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points)
+
+
 def _summary(rows: list[dict], seconds: list[float]) -> dict:
     out = {"n": len(rows), "seconds_median": float(np.median(seconds)), "seconds_mean": float(np.mean(seconds)),
            "iou": float(np.mean([r["iou"] for r in rows]))}
@@ -97,15 +121,28 @@ def main(argv=None) -> int:
     methods = {"default": ArticulationEstimator(model, 1024, base)}
     methods |= {name: ArticulationEstimator(model, 1024, replace(base, **o)) for name, o in CHEAPER.items()}
     methods["plain icp"] = "plain icp"
+    methods["SciPy's default tree"] = methods["default"]
     rows = {m: [] for m in methods}
     seconds = {m: [] for m in methods}
+    same = []
     for s in samples:  # interleaved: every method on this interaction, then the next
+        ests = {}
         for name, method in methods.items():
             t = time.perf_counter()
-            est = plain_icp(s, base) if method == "plain icp" else articulation_eval.estimate(method, s)
+            if method == "plain icp":
+                ests[name] = plain_icp(s, base)
+            elif name == "SciPy's default tree":
+                with _ScipyDefaultTree():
+                    ests[name] = articulation_eval.estimate(method, s)
+            else:
+                ests[name] = articulation_eval.estimate(method, s)
             seconds[name].append(time.perf_counter() - t)
-            rows[name].append(articulation_eval.score(est, s))
+            rows[name].append(articulation_eval.score(ests[name], s))
+        a, b = ests["default"], ests["SciPy's default tree"]
+        same.append(bool(np.array_equal(a.axis, b.axis) and np.array_equal(a.pivot, b.pivot)
+                         and np.array_equal(a.mobile_before, b.mobile_before)))
     table = {m: _summary(rows[m], seconds[m]) for m in methods}
+    table["SciPy's default tree"]["identical_to_default"] = all(same)
     ref = table["default"]["seconds_median"]
     print(f"{len(samples)} interactions ({args.scenes} val apartments)\n\n| method | s per estimate (median) | "
           "× default | IoU | prismatic axis° mean / median | revolute axis° mean / median |\n|---|---|---|---|---|---|")
@@ -114,6 +151,7 @@ def main(argv=None) -> int:
         print(f"| {m} | {t['seconds_median']:.2f} | {t['speedup']:.2f} | {t['iou']:.3f} | "
               f"{t['prismatic']['axis_deg_mean']:.2f} / {t['prismatic']['axis_deg_median']:.2f} | "
               f"{t['revolute']['axis_deg_mean']:.2f} / {t['revolute']['axis_deg_median']:.2f} |")
+    print(f"\nSciPy's default tree: every estimate identical to the shipped one: {all(same)}")
     atomic_write_json(args.out, {"interactions": len(samples), "methods": table, "cheaper": CHEAPER})
     return 0
 

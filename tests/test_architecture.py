@@ -18,7 +18,7 @@ LAYERS = {  # a module may import modules of its own layer or lower ones, never 
     2: ("pipeline",),
     3: ("export", "viz"),
     4: ("data", "train", "eval"),
-    5: ("app", "speed", "cli", "__main__"),
+    5: ("app", "api", "speed", "cli", "__main__"),
 }
 MAX_LINES = 400
 ALLOWED_LITERALS = {0, 1, 2, -1}

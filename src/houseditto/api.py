@@ -32,6 +32,8 @@ DEFAULT = SystemConfig()
 
 GREY = 0.5
 """Colour (each channel, 0–1) given to clouds passed without one."""
+EYE_HEIGHT_M = 1.2
+"""A scan without camera positions is taken as seen from one eye this high (m) above its centre."""
 
 
 class ScanHotspots(NamedTuple):
@@ -50,9 +52,10 @@ def scan_hotspots(scan, up: str = "z", level: bool = False, cfg: SystemConfig = 
     :class:`~houseditto.types.ScenePointCloud`; ``up``: the file's up axis ("z" or "y"); ``level``:
     fix millimetre units and bring the floor to z = 0 first (:func:`houseditto.scan_io.load_levelled_scan`);
     ``nms``: a :class:`~houseditto.pipeline.hotspots.NMSConfig` (default ``cfg.explore.nms``). The
-    camera positions are the scan's ``meta["viewpoints"]`` (a PCD's ``VIEWPOINT``), else one eye 1.2 m
-    above the scan's centre. Bad files raise :class:`~houseditto.errors.InputFileError`; the weights
-    are read before the scan, so a bad weights file fails first."""
+    camera positions are the scan's ``meta["viewpoints"]`` (a PCD's ``VIEWPOINT``), else one eye
+    :data:`EYE_HEIGHT_M` above the scan's centre. Bad files raise
+    :class:`~houseditto.errors.InputFileError`; the weights are read before the scan, so a bad weights
+    file fails first."""
     from dataclasses import replace
 
     from houseditto.pipeline.affordance_map import predict_affordance
@@ -67,7 +70,7 @@ def scan_hotspots(scan, up: str = "z", level: bool = False, cfg: SystemConfig = 
     scan = smooth_scan(scan, cfg.smooth)
     if not scan.meta.get("viewpoints"):
         centre = scan.xyz.mean(axis=0) if len(scan) else np.zeros(3)
-        scan = replace(scan, meta={**scan.meta, "viewpoints": [[float(centre[0]), float(centre[1]), 1.2]]})
+        scan = replace(scan, meta={**scan.meta, "viewpoints": [[float(centre[0]), float(centre[1]), EYE_HEIGHT_M]]})
     if nms is not None:
         cfg = replace(cfg, explore=replace(cfg.explore, nms=nms))
     scores = predict_affordance(affordance, scan, cfg.block, progress)

@@ -54,8 +54,7 @@ def smooth_scan(scan: ScenePointCloud, cfg: SmoothConfig = SmoothConfig()) -> Sc
         return scan
     xyz = project_to_local_planes(scan.xyz, cfg.neighbours).astype(scan.xyz.dtype)
     after = roughness(xyz, cfg.roughness_neighbours, cfg.roughness_samples)
-    log.info("scan roughness %.1f mm: smoothed over %d neighbours to %.1f mm", before * 1e3, cfg.neighbours,
-             after * 1e3)
+    log.info("scan roughness %.4f m: smoothed over %d neighbours to %.4f m", before, cfg.neighbours, after)
     meta = {**scan.meta, "smoothed": {"roughness_before_m": before, "roughness_after_m": after,
                                       "neighbours": cfg.neighbours}}
     return replace(scan, xyz=xyz, meta=meta)
