@@ -25,6 +25,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from houseditto.eval.provenance import git_commit
 from houseditto.io_utils import atomic_write_json
 from houseditto.models.pointnet2 import PointNet2Seg
 
@@ -172,7 +173,7 @@ def main(argv=None) -> int:
         i, t = r["inference"], r["training step"]
         print(f"| {r['points']} | {r['max_abs_difference']:.1e} | {i['ours_s']:.3f} / {i['straightforward_s']:.3f} | "
               f"{i['ratio']:.2f}× | {t['ours_s']:.3f} / {t['straightforward_s']:.3f} | {t['ratio']:.2f}× |")
-    atomic_write_json(args.out, {"rows": rows, "threads": 1})
+    atomic_write_json(args.out, {"rows": rows, "threads": 1, "commit": git_commit()})
     return 0
 
 

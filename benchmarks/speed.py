@@ -2,6 +2,7 @@
 against a straightforward implementation, side by side in one run.
 
     python benchmarks/speed.py --out results/speed
+    python benchmarks/speed.py --out results/speed --report-only    # speed.md from the two files below
 
 Writes ``OUT/stages.md`` / ``.json`` (:mod:`houseditto.speed`, the same as ``houseditto bench``),
 ``OUT/pointnet.json`` (:mod:`benchmarks.pointnet_speed`) and ``OUT/speed.md`` with both tables, the
@@ -30,14 +31,22 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="results/speed")
     ap.add_argument("--scene", default=None, help="scene.json (default: the demo apartment)")
     ap.add_argument("--repeats", type=int, default=5, help="PointNet++ timings: repeats per size")
+    ap.add_argument("--report-only", action="store_true",
+                    help="rebuild OUT/speed.md from OUT/stages.md and OUT/pointnet.json (nothing timed)")
     args = ap.parse_args(argv)
     out = Path(args.out)
-    stages = stage_report(args.scene, out)
-    pointnet_speed.main(["--out", str(out / "pointnet.json"), "--repeats", str(args.repeats)])
-    pn = json.loads((out / "pointnet.json").read_text())["rows"]
-    lines = [f"# Speed (commit {git_commit()[:10]}, {platform.machine()}, {platform.python_version()}, "
+    if args.report_only:
+        stages = (out / "stages.md").read_text().rstrip("\n")
+    else:
+        stages = stage_report(args.scene, out)
+        pointnet_speed.main(["--out", str(out / "pointnet.json"), "--repeats", str(args.repeats)])
+    pointnet = json.loads((out / "pointnet.json").read_text())
+    pn = pointnet["rows"]
+    commit = json.loads((out / "stages.json").read_text()).get("commit", "") if args.report_only else git_commit()
+    lines = [f"# Speed (commit {commit[:10]}, {platform.machine()}, {platform.python_version()}, "
              "1 torch thread)", "", "Regenerate: `python benchmarks/speed.py --out results/speed`.", "", stages, "",
-             "### PointNet++: ours against the straightforward implementation (`benchmarks/pointnet_speed.py`)", "",
+             "### PointNet++: ours against the straightforward implementation (`benchmarks/pointnet_speed.py`, "
+             f"commit {(pointnet.get('commit') or 'not recorded')[:10]})", "",
              "| points | max abs difference | inference: ours / straightforward (s) | ratio | training step: ours / "
              "straightforward (s) | ratio |", "|---|---|---|---|---|---|"]
     for r in pn:
