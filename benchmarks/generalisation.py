@@ -35,6 +35,9 @@ from houseditto.io_utils import atomic_write_json, atomic_write_text
 from houseditto.pipeline.system import SystemConfig
 from houseditto.weights import packaged
 
+sys.path.insert(0, str(Path(__file__).parent))
+from records import current_records, stale_note
+
 
 def _variants() -> dict[str, SystemConfig]:
     base = SystemConfig()
@@ -121,10 +124,11 @@ def report(out: Path, variants: list[str]) -> str:
              "axis err revolute (deg: mean / median, N) | tries per part | scenes with a part |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     table = {}
-    done = {v: {p.stem for p in (out / "scenes" / v).glob("*.json")} for v in variants}
+    found = {v: current_records(out / "scenes" / v, config_digest(VARIANTS[v])) for v in variants}
+    done = {v: set(f[0]) for v, f in found.items()}
     common = set.intersection(*done.values()) if done else set()  # equal N: the scenes every variant ran
     for v in variants:
-        records = [json.loads((out / "scenes" / v / f"{name}.json").read_text()) for name in sorted(common)]
+        records = [found[v][0][name] for name in sorted(common)]
         if not records:
             continue
         boot = SceneBootstrap(len(records))
@@ -144,7 +148,8 @@ def report(out: Path, variants: list[str]) -> str:
     left_out = sorted(set.union(*done.values()) - common) if done else []
     if left_out:
         lines.append(f"\nScenes not yet run by every variant, left out: {', '.join(left_out)}.")
-    text = "\n".join(lines)
+    lines.append(stale_note({v: f[1] for v, f in found.items()}))
+    text = "\n".join(lines).rstrip("\n")
     atomic_write_text(out / "ablation.md", text + "\n")
     atomic_write_json(out / "ablation.json", {"commit": git_commit(), "table": table,
                                               "weights": {v: weight_digests(VARIANTS[v]) for v in variants}})

@@ -37,6 +37,9 @@ import numpy as np
 from houseditto.eval.bootstrap import SceneBootstrap
 from houseditto.io_utils import atomic_write_json, atomic_write_text
 
+sys.path.insert(0, str(Path(__file__).parent))
+from records import current_records, stale_note
+
 CONDITIONS: dict[str, str] = {
     "none": "",
     "depth 2 mm": "depth-2mm",
@@ -115,9 +118,8 @@ def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless
 
 def report(out: Path) -> str:
     """The table from ``out/scenes/*/*.json`` at equal N (the scenes every condition ran)."""
-    runs = {c: {p.stem: json.loads(p.read_text()) for p in (out / "scenes" / _slug(c)).glob("*.json")}
-            for c in CONDITIONS}
-    runs = {c: r for c, r in runs.items() if r}  # conditions not run at all are left out, not the scenes
+    found = {c: current_records(out / "scenes" / _slug(c), digest(c)) for c in CONDITIONS}
+    runs = {c: f[0] for c, f in found.items() if f[0]}  # conditions not run at all are left out, not the scenes
     common = sorted(set.intersection(*(set(r) for r in runs.values()))) if runs else []
     lines = ["| condition | scenes | true parts | parts found | × noiseless | revolute axis° mean / median (N) | "
              "× noiseless | prismatic axis° mean / median (N) | tries per part |", "|---" * 9 + "|"]
@@ -147,7 +149,8 @@ def report(out: Path) -> str:
                      f"{row['found_vs_noiseless']:.2f} | {row['revolute_mean']:.2f} / {row['revolute_median']:.2f} "
                      f"({row['revolute_n']}) | {row['revolute_vs_noiseless']:.2f} | {row['prismatic_mean']:.2f} / "
                      f"{row['prismatic_median']:.2f} ({row['prismatic_n']}) | {row['tries_per_part']:.2f} |")
-    text = "\n".join(lines)
+    lines.append(stale_note({c: f[1] for c, f in found.items()}))
+    text = "\n".join(lines).rstrip("\n")
     atomic_write_text(out / "noise.md", text + "\n")
     atomic_write_json(out / "noise.json", {"scenes": common, "table": table})
     if table:

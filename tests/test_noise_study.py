@@ -19,23 +19,27 @@ def noise():
     return module
 
 
-def _record(condition, scene, found, revolute):
-    return {"condition": condition, "digest": "d", "scene": f"set/{scene}", "true_parts": 4, "found": found,
+def _record(condition, scene, found, revolute, digest="d"):
+    return {"condition": condition, "digest": digest, "scene": f"set/{scene}", "true_parts": 4, "found": found,
             "predicted": found, "true_revolute": 2, "true_prismatic": 2,
             "axis_deg": {"revolute": revolute, "prismatic": [0.5]}, "tried": 10}
 
 
 def test_the_table_compares_conditions_on_the_scenes_all_of_them_ran(tmp_path, noise):
-    records = {"none": [("a", 4, [1.0, 1.0]), ("b", 4, [1.0, 1.0]), ("c", 4, [9.0])],
-               "depth 5 mm": [("a", 3, [2.0, 2.0]), ("b", 3, [2.0])]}
+    """Equal N (a scene only one condition ran is left out), and only records of the current code:
+    scene d's depth-5-mm record, made by another system (its digest), is left out and named."""
+    records = {"none": [("a", 4, [1.0, 1.0]), ("b", 4, [1.0, 1.0]), ("c", 4, [9.0]), ("d", 4, [1.0])],
+               "depth 5 mm": [("a", 3, [2.0, 2.0]), ("b", 3, [2.0]), ("d", 0, [], "an older system")]}
     for condition, rows in records.items():
         folder = tmp_path / "scenes" / noise._slug(condition)
         folder.mkdir(parents=True)
-        for scene, found, revolute in rows:
-            (folder / f"set__{scene}.json").write_text(json.dumps(_record(condition, scene, found, revolute)))
+        for scene, found, revolute, *stale in rows:
+            digest = stale[0] if stale else noise.digest(condition)
+            (folder / f"set__{scene}.json").write_text(json.dumps(_record(condition, scene, found, revolute, digest)))
     noise.report(tmp_path)
     table = json.loads((tmp_path / "noise.json").read_text())
-    assert table["scenes"] == ["set__a", "set__b"]  # scene c ran noiseless only: left out of every row
+    assert table["scenes"] == ["set__a", "set__b"]  # c ran noiseless only, d's noisy run is stale
+    assert "depth 5 mm: set__d" in (tmp_path / "noise.md").read_text()
     none, deep = table["table"]["none"], table["table"]["depth 5 mm"]
     assert none["found"] == 1.0 and deep["found"] == 0.75 and deep["found_vs_noiseless"] == 0.75
     assert none["revolute_mean"] == 1.0 and deep["revolute_vs_noiseless"] == 2.0 and deep["revolute_n"] == 3
