@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -69,26 +70,19 @@ def plain_icp(s: dict, cfg: GeometryConfig):
                          np.zeros(len(a), bool), "plain icp", 1.0, fit.rmse_m, fit.inlier_ratio)
 
 
-class _ScipyDefaultTree:
+@contextmanager
+def _scipy_default_tree():
     """Within the block, :func:`houseditto.geometry.nn_tree` builds SciPy's default tree (the modules
     import it when called, so they all see the swap)."""
-
-    def __enter__(self):
-        import houseditto.geometry as geometry
-
-        self.shipped = geometry.nn_tree
-        geometry.nn_tree = _scipy_tree
-
-    def __exit__(self, *exc):
-        import houseditto.geometry as geometry
-
-        geometry.nn_tree = self.shipped
-
-
-def _scipy_tree(points):
     from scipy.spatial import cKDTree
 
-    return cKDTree(points)
+    import houseditto.geometry as geometry
+
+    shipped, geometry.nn_tree = geometry.nn_tree, cKDTree
+    try:
+        yield
+    finally:
+        geometry.nn_tree = shipped
 
 
 def _summary(rows: list[dict], seconds: list[float]) -> dict:
@@ -132,7 +126,7 @@ def main(argv=None) -> int:
             if method == "plain icp":
                 ests[name] = plain_icp(s, base)
             elif name == "SciPy's default tree":
-                with _ScipyDefaultTree():
+                with _scipy_default_tree():
                     ests[name] = articulation_eval.estimate(method, s)
             else:
                 ests[name] = articulation_eval.estimate(method, s)
