@@ -153,6 +153,7 @@ def test_report_only_rebuilds_from_scene_files_and_refuses_a_mix(tmp_path, capsy
     rebuilt = json.loads((tmp_path / "benchmark.json").read_text())
     assert rebuilt["table1"]["ours"]["precision"] == pytest.approx(0.4) and rebuilt["meta"]["commit"] == "abc"
     assert rebuilt["meta"]["config_digest"] == "d" and rebuilt["meta"]["scenes"] == 2
+    assert (tmp_path / "benchmark.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # the tables' picture
     _write_scenes(tmp_path, [*results, _scene(1, 1, 1, 1, 0.0, 0, 0, digest="other")])
     capsys.readouterr()
     assert main(["eval", "--report-only", str(tmp_path), "--quiet"]) == 2

@@ -60,8 +60,10 @@ def report_meta(results: list[dict]) -> dict:
 
 
 def write_report(out_dir: str | Path) -> dict:
-    """Rebuild ``benchmark.json`` and ``benchmark.md`` in ``out_dir`` from its per-scene files; returns the tables."""
+    """Rebuild ``benchmark.json``, ``benchmark.md`` and ``benchmark.png`` (:mod:`houseditto.eval.plots`)
+    in ``out_dir`` from its per-scene files; returns the tables."""
     from houseditto.eval.markdown import benchmark_markdown
+    from houseditto.eval.plots import benchmark_figure
     from houseditto.eval.tables import tables
     from houseditto.io_utils import atomic_write_json, atomic_write_text
 
@@ -71,4 +73,5 @@ def write_report(out_dir: str | Path) -> dict:
     meta = report_meta(results)
     atomic_write_json(out / "benchmark.json", {**t, "meta": meta})
     atomic_write_text(out / "benchmark.md", benchmark_markdown(t, meta))
+    benchmark_figure(t, out / "benchmark.png", f"{meta['scenes']} scenes, {meta['true_parts']} movable parts")
     return t
