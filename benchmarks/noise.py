@@ -47,6 +47,7 @@ CONDITIONS: dict[str, str] = {
     "depth 10 mm": "depth-10mm",
     "10% dropped": "dropped-10pct",
     "pose 1 cm / 1°": "pose-1cm-1deg",
+    "pose jitter 1 cm / 1°": "pose-jitter-1cm-1deg",
 }
 """Each condition's sensor model, by its name in :data:`houseditto.sim.camera.NOISE_MODELS` (depth σ
 at 1 m range, growing with range²; pixels dropped; camera pose error σ per axis and in orientation;

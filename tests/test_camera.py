@@ -122,3 +122,24 @@ def test_cloud_save_load_round_trip_and_bad_files(tmp_path):
     np.savez(tmp_path / "nan.npz", format_version=1, xyz=np.full((2, 3), np.nan), rgb=np.zeros((2, 3)))
     with pytest.raises(InputFileError, match="NaN"):
         PointCloud.load(tmp_path / "nan.npz")
+
+
+def test_a_calibration_pose_error_repeats_at_the_same_viewpoint_and_jitter_does_not(object_scene_factory):
+    """``pose-1cm-1deg`` is the camera's calibration error: looking again from the same viewpoint
+    (before and after a pull) gives the same shifted cloud, another viewpoint another shift;
+    ``pose-jitter-1cm-1deg`` draws a fresh error at every capture."""
+    here, there = Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0), Camera((1.5, 0.9, 1.2), (0, 0, 0.4), 160, 120)
+    with PyBulletWorld(load_scene(object_scene_factory("base_cabinet", 2))) as world:
+        rng = np.random.default_rng(0)
+        calib = noise_model("pose-1cm-1deg")
+        first, again = capture(world, here, calib, rng), capture(world, here, calib, rng)
+        jitter = noise_model("pose-jitter-1cm-1deg")
+        j1, j2 = capture(world, here, jitter, rng), capture(world, here, jitter, rng)
+        exact, elsewhere = capture(world, here), capture(world, there)
+        other = capture(world, there, calib, rng)
+    np.testing.assert_array_equal(first.xyz, again.xyz)
+    assert np.linalg.norm(first.xyz - exact.xyz, axis=1).mean() > 1e-3  # shifted, as every time
+    assert np.linalg.norm(j1.xyz - j2.xyz, axis=1).mean() > 1e-3
+    shift_here = np.mean(first.xyz - exact.xyz, axis=0)
+    shift_there = np.mean(other.xyz - elsewhere.xyz, axis=0)
+    assert np.linalg.norm(shift_here - shift_there) > 1e-3

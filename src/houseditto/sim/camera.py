@@ -46,6 +46,10 @@ class Camera:
         return view, proj
 
 
+POSE_KEY_M = 0.001
+"""Viewpoints whose eye and target agree to this (m) are the same viewpoint for a repeatable pose error."""
+
+
 @dataclass(frozen=True)
 class SensorNoise:
     """Optional sensor model: Gaussian depth noise along the ray (σ, m, grows with range²/1 m²),
@@ -59,6 +63,13 @@ class SensorNoise:
     """Camera position error σ per axis (m, world frame)."""
     pose_sigma_deg: float = 0.2
     """Camera orientation error σ (deg)."""
+    pose_repeatable: bool = True
+    """The pose error is the camera's calibration error: a function of where the camera is (its eye
+    and target, to the millimetre) and of ``pose_seed``, so a robot that looks again from where it
+    looked — before and after a pull — sees the same shift, and different viewpoints see different
+    ones. False: a fresh error at every capture (a robot whose every look is localised anew)."""
+    pose_seed: int = 0
+    """Seed of the repeatable pose errors (one calibration of the camera)."""
 
 
 _EXACT = {"depth_sigma_m": 0.0, "missing_fraction": 0.0, "pose_sigma_m": 0.0, "pose_sigma_deg": 0.0}
@@ -69,10 +80,13 @@ NOISE_MODELS: dict[str, SensorNoise] = {
     "depth-10mm": SensorNoise(**{**_EXACT, "depth_sigma_m": 0.010}),
     "dropped-10pct": SensorNoise(**{**_EXACT, "missing_fraction": 0.10}),
     "pose-1cm-1deg": SensorNoise(**{**_EXACT, "pose_sigma_m": 0.01, "pose_sigma_deg": 1.0}),
+    "pose-jitter-1cm-1deg": SensorNoise(**{**_EXACT, "pose_sigma_m": 0.01, "pose_sigma_deg": 1.0,
+                                           "pose_repeatable": False}),
 }
 """Named sensor models (``houseditto run --noise NAME``, ``eval --noise NAME``): ``default`` mixes a
 little of every error; the others are one error each, at the strengths of the noise study
-(``benchmarks/noise.py``)."""
+(``benchmarks/noise.py``). ``pose-1cm-1deg`` is a calibration error (the same for the same
+viewpoint); ``pose-jitter-1cm-1deg`` the same size drawn afresh at every capture."""
 
 
 def noise_model(name: str) -> SensorNoise | None:
@@ -127,7 +141,7 @@ def capture(world, cam: Camera, noise: SensorNoise | None = None,
     xyz = backproject(cam, depth, world.pb, hit)
     if noise is not None and len(xyz):
         averaged = replace(noise, depth_sigma_m=noise.depth_sigma_m / np.sqrt(frames))
-        xyz = _apply_noise(xyz, np.asarray(cam.eye, dtype=np.float64), averaged, rng)
+        xyz = _apply_noise(xyz, cam, averaged, rng)
     codes, inverse = np.unique(seg[hit].astype(np.int64), return_inverse=True)
     body, link = codes & ((1 << 24) - 1), (codes >> 24) - 1
     obj = np.array([world.body_to_object.get(int(b), -1) for b in body], dtype=np.int32)[inverse]
@@ -135,16 +149,29 @@ def capture(world, cam: Camera, noise: SensorNoise | None = None,
     return PointCloud(xyz, rgb[hit].astype(np.float32) / 255.0, PointTruth(obj, part, world.joints))
 
 
-def _apply_noise(xyz, eye, noise: SensorNoise, rng) -> np.ndarray:
+def _apply_noise(xyz, cam: Camera, noise: SensorNoise, rng) -> np.ndarray:
+    """``xyz`` (N, 3) seen by ``cam`` through ``noise``: depth noise along each ray from ``rng``, then
+    the view's pose error (:func:`pose_error`)."""
+    from scipy.spatial.transform import Rotation
+
+    eye = np.asarray(cam.eye, dtype=np.float64)
     ray = xyz - eye
     rng_m = np.linalg.norm(ray, axis=1, keepdims=True)
     sigma = noise.depth_sigma_m * np.maximum(rng_m, 0.3) ** 2
     xyz = xyz + ray / np.maximum(rng_m, 1e-9) * rng.normal(0.0, 1.0, (len(xyz), 1)) * sigma
-    from scipy.spatial.transform import Rotation
+    rotvec, shift = pose_error(cam, noise, rng)
+    return (xyz - eye) @ Rotation.from_rotvec(rotvec).as_matrix().T + eye + shift
 
-    rot = Rotation.from_rotvec(np.deg2rad(noise.pose_sigma_deg) * rng.normal(0.0, 1.0, 3)).as_matrix()
-    shift = rng.normal(0.0, noise.pose_sigma_m, 3)
-    return (xyz - eye) @ rot.T + eye + shift
+
+def pose_error(cam: Camera, noise: SensorNoise, rng) -> tuple[np.ndarray, np.ndarray]:
+    """The view's pose error: a rotation vector (3,) rad about the eye and a shift (3,) m. With
+    ``noise.pose_repeatable`` it is drawn from ``noise.pose_seed`` and the camera's eye and target in
+    whole millimetres (the same viewpoint, the same error), else from ``rng``."""
+    if noise.pose_repeatable:
+        where = np.round(np.concatenate([cam.eye, cam.target]) / POSE_KEY_M).astype(np.int64)
+        rng = np.random.default_rng([noise.pose_seed, *(where & ((1 << 62) - 1)).tolist()])
+    rotvec = np.deg2rad(noise.pose_sigma_deg) * rng.normal(0.0, 1.0, 3)
+    return rotvec, rng.normal(0.0, noise.pose_sigma_m, 3)
 
 
 def voxel_downsample(cloud: PointCloud, voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
