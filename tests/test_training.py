@@ -34,6 +34,7 @@ def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
     resumed = train_affordance(cfg, progress=False)
     assert [h["epoch"] for h in resumed] == [1, 2]
     assert json.loads((tmp_path / "run" / "history.json").read_text())[-1]["epoch"] == 2
+    assert (tmp_path / "run" / "history.png").read_bytes()[:4] == b"\x89PNG"  # the curves, drawn each epoch
     # resuming is training on: the same second epoch and the same weights as two epochs in one go
     straight = train_affordance(replace(cfg, out=str(tmp_path / "straight")), progress=False)
     assert straight[1]["train_loss"] == resumed[1]["train_loss"]

@@ -1,7 +1,8 @@
 """What every training run shares: resuming from ``last.pt`` and saving an epoch.
 
 Run folder: ``last.pt`` (model, optimizer, scheduler, epoch, config, history — resumable),
-``best.pt`` (model of the best epoch by ``best_key``), ``history.json`` (per-epoch metrics).
+``best.pt`` (model of the best epoch by ``best_key``), ``history.json`` (per-epoch metrics) and
+``history.png`` (their curves, :func:`houseditto.viz.curves.training_figure`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from houseditto.io_utils import atomic_write_json
+from houseditto.viz.curves import training_figure
 from houseditto.weights import load_checkpoint, save_checkpoint
 
 
@@ -147,3 +149,4 @@ def save_epoch(out: Path, model, opt, sched, config: dict, history: list[dict], 
     if scores[-1] >= max(scores):
         save_checkpoint(out / "best.pt", {k: state[k] for k in ("model", "config", "history", "epoch", "kind")})
     atomic_write_json(out / "history.json", history)
+    training_figure({f"{kind} ({out.name})": history}, out / "history.png")
