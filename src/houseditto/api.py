@@ -67,7 +67,7 @@ def scan_hotspots(scan, up: str = "z", level: bool = False, cfg: SystemConfig = 
         from houseditto.scan_io import load_levelled_scan, load_scan
 
         scan = load_levelled_scan(scan, up)[0] if level else load_scan(scan, up)
-    scan = smooth_scan(scan, cfg.smooth)
+    scan = smooth_scan(scan, cfg.smooth, cfg.scan)
     if not scan.meta.get("viewpoints"):
         centre = scan.xyz.mean(axis=0) if len(scan) else np.zeros(3)
         scan = replace(scan, meta={**scan.meta, "viewpoints": [[float(centre[0]), float(centre[1]), EYE_HEIGHT_M]]})

@@ -65,7 +65,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     t0 = time.perf_counter()
     with SimRobot(scene, cfg.scan, cfg.observe, noise=noise_model(cfg.noise), seed=cfg.seed) as robot:
         _stage(progress, f"scanning {scene.name}")
-        scan = smooth_scan(robot.scan(progress), cfg.smooth)
+        scan = smooth_scan(robot.scan(progress), cfg.smooth, cfg.scan)
         timings["scan_s"] = time.perf_counter() - t0
         _stage(progress, f"affordance on {len(scan):,} points")
         t = time.perf_counter()

@@ -176,6 +176,17 @@ def screw_from_motion(r: np.ndarray, t: np.ndarray, centre, revolute_min_rad: fl
     return Screw(REVOLUTE, u, q, angle)
 
 
+def _neighbourhoods(xyz: np.ndarray, at: np.ndarray, k: int):
+    """PCA of each point ``xyz[at]``'s ``k`` nearest neighbours: their distances (M, k), centroid
+    (M, 3), and the eigenvalues (M, 3, ascending) and eigenvectors (M, 3, 3; columns) of their scatter
+    — the smallest's vector is the best-fit plane's normal, its value k × the mean squared residual."""
+    dist, idx = nn_tree(xyz).query(xyz[at], k=k)
+    nb = xyz[idx]
+    centre = nb.mean(axis=1)
+    vals, vecs = np.linalg.eigh(np.einsum("nki,nkj->nij", nb - centre[:, None], nb - centre[:, None]))
+    return dist, centre, vals, vecs
+
+
 def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndarray | None = None,
                      with_curvature: bool = False):
     """Unit normals by PCA of the ``k`` nearest neighbours, turned towards the camera ``eyes`` (V, 3)
@@ -188,10 +199,7 @@ def estimate_normals(xyz: np.ndarray, eyes: np.ndarray, k: int = 12, at: np.ndar
     at = np.arange(len(xyz)) if at is None else np.asarray(at)
     query = xyz[at]
     k = min(k, len(xyz))
-    dist, idx = nn_tree(xyz).query(query, k=k)
-    nb = xyz[idx] - xyz[idx].mean(axis=1, keepdims=True)
-    cov = np.einsum("nki,nkj->nij", nb, nb)
-    vals, vecs = np.linalg.eigh(cov)
+    dist, _, vals, vecs = _neighbourhoods(xyz, at, k)
     normals = vecs[:, :, 0]
     eyes = np.unique(np.asarray(eyes, dtype=np.float64).reshape(-1, 3), axis=0)
     toward = eyes[nn_tree(eyes).query(query)[1]] - query
@@ -213,15 +221,6 @@ VISIBILITY_CELL_SPACINGS = 2.5
 """The depth buffer of :func:`seen_from` has cells of this many point spacings at the nearest points."""
 
 
-def _local_planes(xyz: np.ndarray, at: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Of each point ``xyz[at]``'s ``k`` nearest neighbours: their centroid (M, 3), the unit normal of
-    their best-fit plane (M, 3) and the plane's mean squared residual (M,), m²."""
-    nb = xyz[nn_tree(xyz).query(xyz[at], k=k)[1]]
-    centre = nb.mean(axis=1)
-    vals, vecs = np.linalg.eigh(np.einsum("nki,nkj->nij", nb - centre[:, None], nb - centre[:, None]))
-    return centre, vecs[:, :, 0], np.maximum(vals[:, 0], 0.0) / k
-
-
 def roughness(xyz: np.ndarray, neighbours: int = 12, samples: int = 5000) -> float:
     """Median surface roughness (m) of a cloud (N, 3): the RMS distance of each of up to ``samples``
     evenly spaced points' ``neighbours`` nearest neighbours to their best-fit plane (0 for exact renders
@@ -231,7 +230,8 @@ def roughness(xyz: np.ndarray, neighbours: int = 12, samples: int = 5000) -> flo
     if k < 4:
         return 0.0
     at = np.linspace(0, len(xyz) - 1, min(samples, len(xyz))).astype(int)
-    return float(np.median(np.sqrt(_local_planes(xyz, at, k)[2])))
+    smallest = _neighbourhoods(xyz, at, k)[2][:, 0]
+    return float(np.median(np.sqrt(np.maximum(smallest, 0.0) / k)))
 
 
 def project_to_local_planes(xyz: np.ndarray, neighbours: int) -> np.ndarray:
@@ -242,7 +242,8 @@ def project_to_local_planes(xyz: np.ndarray, neighbours: int) -> np.ndarray:
     k = min(neighbours, len(xyz))
     if k < 4:
         return xyz.copy()
-    centre, normal, _ = _local_planes(xyz, np.arange(len(xyz)), k)
+    _, centre, _, vecs = _neighbourhoods(xyz, np.arange(len(xyz)), k)
+    normal = vecs[:, :, 0]
     return xyz - np.einsum("ni,ni->n", xyz - centre, normal)[:, None] * normal
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, replace
 
+from houseditto.sim.sensing import TRAINING_SCAN, ScanConfig
 from houseditto.types import ScenePointCloud
 
 log = logging.getLogger("houseditto")
@@ -35,25 +36,24 @@ class SmoothConfig:
     neighbours: int = 32
     """Points of each local plane: on the validation source at ``depth-5mm`` 32 take the scan's
     roughness from ~9 mm to ~1.6 mm (16: ~3 mm), at ~2 s per 150k points."""
-    roughness_neighbours: int = 12
-    """Neighbours of each point's plane in the roughness measure."""
-    roughness_samples: int = 5000
-    """Most points (evenly spaced) the roughness is measured on."""
 
 
-def smooth_scan(scan: ScenePointCloud, cfg: SmoothConfig = SmoothConfig()) -> ScenePointCloud:
+def smooth_scan(scan: ScenePointCloud, cfg: SmoothConfig = SmoothConfig(),
+                measure: ScanConfig = TRAINING_SCAN) -> ScenePointCloud:
     """``scan`` with its points projected onto their local planes when it is rougher than
-    ``cfg.min_roughness_m`` (module docstring), else ``scan`` itself. The smoothed scan's
-    ``meta["smoothed"]`` records the roughness before and after and the neighbours used."""
+    ``cfg.min_roughness_m`` (module docstring), else ``scan`` itself; the roughness is measured as the
+    scan's close pass measures it (``measure``'s ``roughness_neighbours`` and ``roughness_samples``).
+    The smoothed scan's ``meta["smoothed"]`` records the roughness before and after and the neighbours
+    used."""
     from houseditto.geometry import project_to_local_planes, roughness
 
     if not cfg.enabled or len(scan) == 0:
         return scan
-    before = roughness(scan.xyz, cfg.roughness_neighbours, cfg.roughness_samples)
+    before = roughness(scan.xyz, measure.roughness_neighbours, measure.roughness_samples)
     if before <= cfg.min_roughness_m:
         return scan
     xyz = project_to_local_planes(scan.xyz, cfg.neighbours).astype(scan.xyz.dtype)
-    after = roughness(xyz, cfg.roughness_neighbours, cfg.roughness_samples)
+    after = roughness(xyz, measure.roughness_neighbours, measure.roughness_samples)
     log.info("scan roughness %.4f m: smoothed over %d neighbours to %.4f m", before, cfg.neighbours, after)
     meta = {**scan.meta, "smoothed": {"roughness_before_m": before, "roughness_after_m": after,
                                       "neighbours": cfg.neighbours}}

@@ -13,17 +13,17 @@ from houseditto.pipeline.geometric.segmentation import fit_segmentation, part_se
 from houseditto.pipeline.geometric.visibility import seen_spaces
 
 
-def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig):
+def explained_fraction(b: np.ndarray, a: np.ndarray, c0, cfg: GeometryConfig, tree=None):
     """``score(R, t)``: the fraction of (up to ``score_samples`` evenly spaced) before points within
     ``reach_m`` of the contact ``c0`` (3,), off the floor, that the motion carries onto the after cloud
     (within ``inlier_m``) *and* that staying put explains worse (by ``margin_m``) — how much of the
     scene the motion accounts for as a moving part. Batched: ``R`` (S, 3, 3) and ``t`` (S, 3) give
-    the (S,) scores, in one k-d tree query."""
+    the (S,) scores, in one k-d tree query. ``tree``: a prebuilt ``nn_tree(a)``."""
     from houseditto.geometry import nn_tree
 
     near = b[(np.linalg.norm(b - c0, axis=1) < cfg.reach_m) & off_floor(b, cfg)]
     pts = near[_evenly(len(near), cfg.score_samples)] if len(near) else near
-    tree = nn_tree(a)
+    tree = nn_tree(a) if tree is None else tree
     d_still = tree.query(pts, distance_upper_bound=cfg.clip_m)[0]
 
     def score(r, t):
@@ -154,9 +154,9 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     """
     from houseditto.geometry import rotation_angle
 
-    score = explained_fraction(b, a, c0, cfg)
-    anchor = (c0, c1, cfg.anchor_weight)
     cache = segmentation_cache(b, a, cfg)
+    score = explained_fraction(b, a, c0, cfg, tree=cache[0][0])  # the after cloud's tree, built once
+    anchor = (c0, c1, cfg.anchor_weight)
     results = []
     for mb, ma, extra_starts in candidates:
         if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
