@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 
 from houseditto.conventions import axis_angle_error
+from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.loop import ExploreConfig, PartBook, StopReason, TrialStatus, explore_hotspots, try_hotspot
 from houseditto.pipeline.loop.queue import HotspotQueue
 from scripted_scene import FACING, HINGE, GeometricEstimator, ScriptedRobot
@@ -25,6 +26,22 @@ def test_a_pull_on_the_door_moves_it_and_one_on_the_wall_does_not():
     assert wall.status == TrialStatus.NOTHING_MOVED and wall.pulls == len(CFG.directions) and robot.angle == 0
     low = try_hotspot(robot, _hotspot(0.3, 0.05, x=0.0), CFG)
     assert low.status == TrialStatus.NO_ROOM and low.pulls == 1
+
+
+def test_a_hotspot_the_scan_put_off_the_door_is_settled_on_the_close_look_and_opens_it():
+    # 5 cm in front of the door, its normal 11° off: the gripper would find nothing to grasp there
+    off = Hotspot(np.array([0.07, 0.3, 0.5]), np.array([1.0, 0.2, 0.0]) / np.hypot(1.0, 0.2), 0.9, 0)
+    cfg = replace(CFG, settle_min_points=2)  # the scripted door is a 2 cm grid (a real close look: 1 cm voxels)
+    robot = ScriptedRobot()
+    moved = try_hotspot(robot, off, cfg)
+    assert moved.status == TrialStatus.MOVED and robot.angle > np.deg2rad(30)
+    assert abs(moved.hotspot.point[0] - 0.02) < 0.005  # on the door's front (x = 0.02)
+    assert np.degrees(np.arccos(min(1.0, moved.hotspot.normal @ FACING))) < 1.0
+    robot.reset()
+    unsettled = try_hotspot(robot, off, replace(cfg, settle_on_m=np.inf))
+    assert unsettled.status == TrialStatus.NOTHING_MOVED and robot.angle == 0
+    on_it = _hotspot(0.3, 0.5)  # already on the seen door: pulled where it is
+    assert try_hotspot(robot, on_it, cfg).hotspot is on_it
 
 
 def test_the_loop_finds_the_door_refines_its_axis_and_skips_the_rest_of_it():

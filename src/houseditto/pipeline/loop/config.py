@@ -27,6 +27,22 @@ class ExploreConfig:
     within which two parts' segments overlap."""
     changed_points: int = 30
     """A pull succeeded when at least this many points changed between the before and after clouds."""
+    settle_on_m: float = 0.015
+    """A hotspot within this distance of a point of the close look taken before the pull lies on a
+    surface the robot sees and is pulled where it is (m; the look's 1 cm voxels put every exact surface
+    point within ~0.9 cm of one). Farther, the scan placed it off the surface (depth noise grows with
+    range: σ 5 mm at 1 m is 4.5 cm at 3 m) and it is first settled onto the seen surface
+    (:func:`~houseditto.pipeline.loop.trial.settle_on_surface`)."""
+    settle_reach_m: float = 0.08
+    """Settling looks for the seen surface at most this far from the hotspot, along its normal line
+    either side (m) ..."""
+    settle_line_m: float = 0.015
+    """... among the close look's points within this distance of that line (m) ..."""
+    settle_min_points: int = 5
+    """... and moves it only when at least this many lie there (and as many fit its normal)."""
+    settle_normal_m: float = 0.05
+    """A settled hotspot's normal: the close look's points within this radius of it (m), by PCA,
+    pointing the scan normal's way."""
     skip_near_part_m: float = 0.04
     """A hotspot within this distance of a found part's segment is skipped (m)."""
     merge_overlap: float = 0.3

@@ -105,8 +105,9 @@ def explore_part(robot: Robot, estimator, h: Hotspot, cfg: ExploreConfig, part_i
     if outcome.status != TrialStatus.MOVED:
         return None
     log.succeeded += 1
-    first = estimate_round(estimator, outcome.interaction, h.point, h.normal, outcome.direction)
-    rounds, at_limit = refine(robot, estimator, first, h.normal, cfg)
+    at = outcome.hotspot
+    first = estimate_round(estimator, outcome.interaction, at.point, at.normal, outcome.direction)
+    rounds, at_limit = refine(robot, estimator, first, at.normal, cfg)
     return part_from_rounds(rounds, part_id, cfg, at_limit)
 
 
