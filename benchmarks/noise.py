@@ -146,10 +146,11 @@ def report(out: Path) -> str:
         row["found_vs_noiseless"] = row["found"] / base["found"] if base and base["found"] else nan
         row["revolute_vs_noiseless"] = row["revolute_mean"] / base["revolute_mean"] if base else nan
         table[c] = row
+        rev, pri = (f"{row[k + '_mean']:.2f} / {row[k + '_median']:.2f} ({row[k + '_n']})" if row[k + "_n"] else "— (0)"
+                    for k in ("revolute", "prismatic"))
         lines.append(f"| {c} | {row['scenes']} | {row['true_parts']} | {v:.2f} [{lo:.2f}, {hi:.2f}] | "
-                     f"{row['found_vs_noiseless']:.2f} | {row['revolute_mean']:.2f} / {row['revolute_median']:.2f} "
-                     f"({row['revolute_n']}) | {row['revolute_vs_noiseless']:.2f} | {row['prismatic_mean']:.2f} / "
-                     f"{row['prismatic_median']:.2f} ({row['prismatic_n']}) | {row['tries_per_part']:.2f} |")
+                     f"{row['found_vs_noiseless']:.2f} | {rev} | {row['revolute_vs_noiseless']:.2f} | {pri} | "
+                     f"{row['tries_per_part']:.2f} |")
     lines.append(stale_note({c: f[1] for c, f in found.items()}))
     text = "\n".join(lines).rstrip("\n")
     atomic_write_text(out / "noise.md", text + "\n")
