@@ -46,6 +46,7 @@ def _variants() -> dict[str, SystemConfig]:
         "default": base,
         "no-adaptation": replace(base, explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
+        "skip-near-2cm": replace(base, explore=replace(ex, skip_near_part_m=0.02)),
         "coverage-no-stop": replace(base, explore=replace(ex, coverage=replace(
             ex.coverage, min_score=0.0, patience=0))),
         "coverage-map-order": replace(base, explore=replace(ex, coverage=replace(
@@ -65,7 +66,8 @@ def _variants() -> dict[str, SystemConfig]:
 
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
-``no-coverage``: without the coverage phase; ``coverage-no-stop``: the coverage phase without its
+``no-coverage``: without the coverage phase; ``skip-near-2cm``: a grasp is skipped within 2 cm
+of a found part's segment, not 4 cm; ``coverage-no-stop``: the coverage phase without its
 stop rule (to ``max_tries``: the records :mod:`benchmarks.stop_rules` replays); ``coverage-map-order``:
 the same with the tiles in the map's order, not the verifier's; ``no-colour-removal``: the map trained on the same broad
 data without colour removal (``--colour-free-p 0``; the verifier as shipped); ``apartment-weights``:

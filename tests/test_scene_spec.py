@@ -276,3 +276,37 @@ def test_strict_validators():
         v.as_str("x", "f", "up", choices=("z", "y"))
     with pytest.raises(InputFileError, match="must be an integer"):
         v.as_int(1.0, "f", "n")
+
+
+def test_lone_urdf_is_a_scene_standing_on_a_floor(tmp_path):
+    from houseditto.sim.world import PyBulletWorld
+
+    shutil.copytree(pytest.FIXTURES_MESH, tmp_path / "obj")
+    urdf = tmp_path / "obj" / "cabinet.urdf"
+    spec = load_scene(urdf, confine=True)
+    (obj,) = spec.objects
+    assert obj.urdf == urdf.resolve() and obj.name == "cabinet_0" and obj.fixed_base
+    assert obj.position[:2] == (0.0, 0.0) and obj.position[2] == spec.meta["lone_urdf_lift_m"]
+    with PyBulletWorld(spec) as world:
+        assert len(world.bodies) == 2 and len(world.joints) >= 1  # the cabinet and the floor slab
+        lo, hi = world.pb.getAABB(world.bodies[0], -1, physicsClientId=world.cid)
+        lows = [world.pb.getAABB(world.bodies[0], k, physicsClientId=world.cid)[0][2]
+                for k in range(-1, world.pb.getNumJoints(world.bodies[0], physicsClientId=world.cid))]
+        assert min(lows) == pytest.approx(0.0, abs=0.005)  # stands on z = 0 (AABB margins aside)
+        floor_lo, floor_hi = world.pb.getAABB(world.bodies[1], -1, physicsClientId=world.cid)
+        assert floor_hi[2] == pytest.approx(0.0, abs=0.005) and floor_lo[0] < lo[0] - 0.9
+        assert world.body_to_object == {world.bodies[0]: 0}  # the slab is no object
+
+
+def test_bad_lone_urdfs_get_clear_errors(tmp_path):
+    with pytest.raises(InputFileError, match="no such URDF file"):
+        load_scene(tmp_path / "nothing.URDF")
+    (tmp_path / "r.urdf").write_text("<robot")
+    with pytest.raises(InputFileError) as err:
+        load_scene(tmp_path / "r.urdf")
+    assert str(err.value).startswith(str(tmp_path / "r.urdf")) and "\n" not in str(err.value)
+    spec = load_scene(_write(tmp_path, {**GOOD, "meta": {"floor_slab_margin_m": -1}}))
+    from houseditto.sim.world import PyBulletWorld
+
+    with pytest.raises(InputFileError, match="floor_slab_margin_m must be a number"):
+        PyBulletWorld(spec)

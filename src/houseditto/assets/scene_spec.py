@@ -17,6 +17,14 @@ Keys not listed here are an error (a typo must not be silently ignored); values 
 (``true`` is not a number, ``"1"`` is not a number). Each URDF is checked too (see
 :func:`~houseditto.assets.urdf_model.read_urdf`). ``load_scene(path, confine=True)`` refuses URDF and
 mesh paths that leave the scene folder (for scenes from untrusted sources).
+
+``meta.floor_slab_margin_m`` (optional, metres): the simulated world adds a grey floor slab, top at
+z = 0, under every object's footprint grown by this margin — for scenes that bring no floor.
+
+A lone ``.urdf`` file is a scene too (:func:`urdf_scene`): the object alone, fixed, unrotated, standing
+on such a floor (its base at (0, 0, lift) with the lift that puts its lowest point at z = 0, recorded
+as ``meta.lone_urdf_lift_m``) — so ``houseditto run --scene cabinet.urdf`` works on a user's asset as
+it is; results are in that world frame (the URDF's frame raised by the lift).
 """
 
 from __future__ import annotations
@@ -44,6 +52,9 @@ from houseditto.io_utils import (
 )
 
 SCENE_FORMAT_VERSION = 1
+FLOOR_SLAB_MARGIN_KEY = "floor_slab_margin_m"
+LONE_URDF_FLOOR_MARGIN_M = 1.0
+"""Floor around a lone URDF beyond its footprint (m): room for doors to swing and for the scan's eyes."""
 _OBJECT_KEYS = {"urdf", "position", "orientation_xyzw", "scale", "name", "category", "fixed_base"}
 
 
@@ -85,9 +96,18 @@ class SceneSpec:
         return path
 
 
+def is_urdf_path(path: str | Path) -> bool:
+    """Whether ``path`` names a URDF file (by its suffix, in any case)."""
+    return Path(path).suffix.lower() == ".urdf"
+
+
 def resolve_scene_path(path: str | Path) -> Path:
-    """A ``scene.json`` file, or a folder holding one."""
+    """A ``scene.json`` file, a folder holding one, or a lone ``.urdf`` file."""
     path = checked_path(path)
+    if is_urdf_path(path):
+        if not is_file(path):
+            raise InputFileError(path, "no such URDF file")
+        return path
     if is_dir(path):
         path = path / "scene.json"
     if not is_file(path):
@@ -97,12 +117,14 @@ def resolve_scene_path(path: str | Path) -> Path:
 
 def load_scene(path: str | Path, confine: bool = False) -> SceneSpec:
     """Read and validate a ``scene.json`` and the URDFs it names (see
-    :func:`~houseditto.assets.urdf_model.read_urdf`); every problem is an :class:`InputFileError`
+    :func:`~houseditto.assets.urdf_model.read_urdf`), or a lone URDF (:func:`urdf_scene`); every problem is an :class:`InputFileError`
     naming the file. With ``confine`` the URDF paths and the mesh paths inside the URDFs must lie in
     the scene file's folder: an absolute path, or ``..`` (or a link) leaving it, is refused."""
     from houseditto.assets.urdf_model import read_urdf
 
     path = resolve_scene_path(path)
+    if is_urdf_path(path):
+        return urdf_scene(path, confine)
     doc = read_json_document(path, SCENE_FORMAT_VERSION)
     require_keys(doc, path, required=("format_version", "objects"), optional=("name", "meta"))
     objects = as_list(doc["objects"], path, "'objects'", nonempty=True)
@@ -136,3 +158,32 @@ def load_scene(path: str | Path, confine: bool = False) -> SceneSpec:
         raise InputFileError(path, "'meta' must be a JSON object")
     name = as_str(doc["name"], path, "name") if "name" in doc else path.parent.name
     return SceneSpec(out, name, meta, path)
+
+
+def urdf_scene(path: str | Path, confine: bool = False) -> SceneSpec:
+    """A scene of one URDF object (checked by :func:`~houseditto.assets.urdf_model.read_urdf`): named
+    ``STEM_0``, its base at the origin, unrotated, unit scale, fixed; ``confine`` keeps its meshes in
+    the URDF's folder."""
+    from houseditto.assets.urdf_model import read_urdf
+
+    path = Path(path)
+    read_urdf(path, confine_to=path.parent if confine else None)
+    urdf = path.resolve()
+    lift = -_lowest_z(urdf, path)
+    meta = {FLOOR_SLAB_MARGIN_KEY: LONE_URDF_FLOOR_MARGIN_M, "lone_urdf_lift_m": lift}
+    return SceneSpec([SceneObject(urdf, (0.0, 0.0, lift), name=f"{urdf.stem}_0")], urdf.stem, meta, path)
+
+
+def _lowest_z(urdf: Path, where: Path) -> float:
+    """Lowest z (m) of the URDF's links at its base frame, as PyBullet loads it (fixed base, at rest)."""
+    import pybullet as pb
+
+    cid = pb.connect(pb.DIRECT)
+    try:
+        body = pb.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+        links = range(-1, pb.getNumJoints(body, physicsClientId=cid))
+        return float(min(pb.getAABB(body, k, physicsClientId=cid)[0][2] for k in links))
+    except pb.error:
+        raise InputFileError(where, "PyBullet could not load this URDF") from None
+    finally:
+        pb.disconnect(physicsClientId=cid)

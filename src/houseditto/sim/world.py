@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houseditto.assets.scene_spec import SceneSpec
+from houseditto.assets.scene_spec import FLOOR_SLAB_MARGIN_KEY, SceneSpec
 from houseditto.conventions import PRISMATIC, REVOLUTE, closest_point_on_line, quat_to_matrix
 from houseditto.errors import InputFileError
 from houseditto.types import JointSpec
@@ -20,6 +20,10 @@ from houseditto.types import JointSpec
 TIME_STEP_S = 1.0 / 240.0
 JOINT_FRICTION = 1.0
 """Force (N) or torque (N·m) of the velocity motor left on every joint: acts as joint friction."""
+FLOOR_SLAB_THICKNESS_M = 0.05
+"""Thickness of the floor slab the world adds when a scene asks for one (``meta.floor_slab_margin_m``)."""
+FLOOR_SLAB_RGBA = (0.55, 0.55, 0.53, 1.0)
+"""Its colour: a plain grey."""
 
 
 @dataclass(frozen=True)
@@ -65,8 +69,27 @@ class PyBulletWorld:
         self._link_part: dict[tuple[int, int], int] = {}
         for oi, body in enumerate(self.bodies):
             self._index_body(oi, body)
+        margin = scene.meta.get(FLOOR_SLAB_MARGIN_KEY)
+        if margin is not None:
+            self._add_floor_slab(margin)
 
     # --- loading ----------------------------------------------------------------------------------
+    def _add_floor_slab(self, margin) -> None:
+        """A static grey slab, top at z = 0, under every loaded body's footprint grown by ``margin``
+        (m): the floor of a scene that brings none (a lone URDF). Part of :meth:`scene_bounds`; no object."""
+        pb, cid = self.pb, self.cid
+        if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0.0 <= margin <= 100.0:
+            self.close()
+            raise InputFileError(self.scene.path or "scene",
+                                 f"meta.{FLOOR_SLAB_MARGIN_KEY} must be a number of metres in [0, 100], got {margin!r}")
+        lo, hi = self.scene_bounds()
+        half = np.array([(hi[0] - lo[0]) / 2 + margin, (hi[1] - lo[1]) / 2 + margin, FLOOR_SLAB_THICKNESS_M / 2])
+        centre = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, -FLOOR_SLAB_THICKNESS_M / 2]
+        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half.tolist(), physicsClientId=cid)
+        look = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half.tolist(), rgbaColor=FLOOR_SLAB_RGBA,
+                                    physicsClientId=cid)
+        self.bodies.append(pb.createMultiBody(0.0, shape, look, centre, physicsClientId=cid))
+
     def _index_body(self, object_index: int, body: int) -> None:
         pb, cid = self.pb, self.cid
         obj = self.scene.objects[object_index]
