@@ -45,11 +45,10 @@ def _fps(xyz: torch.Tensor, m: int) -> torch.Tensor:
     idx = torch.zeros(b, m, dtype=torch.long)
     dist = torch.full((b, n), float("inf"))
     far = torch.zeros(b, dtype=torch.long)
-    sq = (xyz * xyz).sum(-1)
     for i in range(m):
         idx[:, i] = far
         c = xyz[torch.arange(b), far]
-        d = sq - 2.0 * torch.bmm(xyz, c[:, :, None]).squeeze(-1) + (c * c).sum(-1, keepdim=True)
+        d = ((xyz - c[:, None, :]) ** 2).sum(-1)
         dist = torch.minimum(dist, d)
         far = dist.argmax(-1)
     return idx

@@ -67,3 +67,24 @@ def test_segmentation_net_shapes_and_gradients():
     assert out.shape == (2, 256, 32)
     out.sum().backward()
     assert all(p.grad is not None for p in net.parameters())
+
+
+def test_shared_mlp_in_eval_mode_folds_batch_norm_into_the_same_map():
+    from houseditto.models.pointnet2 import SharedMLP
+
+    torch.manual_seed(0)
+    mlp = SharedMLP([5, 16, 8])
+    for bn in mlp.norms:  # statistics and affine terms that are not the identity
+        bn.running_mean.uniform_(-1, 1)
+        bn.running_var.uniform_(0.2, 3)
+        bn.weight.data.uniform_(0.5, 2)
+        bn.bias.data.uniform_(-1, 1)
+    x = torch.randn(3, 40, 5)
+    mlp.eval()
+    ref = x
+    for lin, bn in zip(mlp.linears, mlp.norms):  # the unfolded eval-mode layers
+        ref = torch.relu(bn(lin(ref).reshape(-1, lin.out_features))).reshape(3, 40, -1)
+    with torch.inference_mode():
+        torch.testing.assert_close(mlp(x), ref, rtol=1e-5, atol=1e-5)
+    mlp.train()
+    assert not torch.equal(mlp(x), ref)  # training mode normalises by the batch, as before

@@ -289,7 +289,7 @@ def test_lone_urdf_is_a_scene_standing_on_a_floor(tmp_path):
     assert obj.position[:2] == (0.0, 0.0) and obj.position[2] == spec.meta["lone_urdf_lift_m"]
     with PyBulletWorld(spec) as world:
         assert len(world.bodies) == 2 and len(world.joints) >= 1  # the cabinet and the floor slab
-        lo, hi = world.pb.getAABB(world.bodies[0], -1, physicsClientId=world.cid)
+        lo = world.pb.getAABB(world.bodies[0], -1, physicsClientId=world.cid)[0]
         lows = [world.pb.getAABB(world.bodies[0], k, physicsClientId=world.cid)[0][2]
                 for k in range(-1, world.pb.getNumJoints(world.bodies[0], physicsClientId=world.cid))]
         assert min(lows) == pytest.approx(0.0, abs=0.005)  # stands on z = 0 (AABB margins aside)

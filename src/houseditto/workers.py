@@ -4,7 +4,8 @@ A ``spawn`` worker of :class:`concurrent.futures.ProcessPoolExecutor` outlives i
 parent is killed (``SIGKILL``, an out-of-memory kill, a closed terminal): it finishes its job and
 goes on writing results nobody reads — into files a restarted job is writing too. Every pool of the
 package (:func:`worker_pool`) starts its workers with :func:`_exit_with_parent`, a watcher thread
-that ends the worker within ``PARENT_POLL_S`` of the parent's death.
+that ends the worker within ``PARENT_POLL_S`` of the parent's death, and computes single-threaded
+(:func:`~houseditto.threads.limit_threads`: the workers share the cores).
 """
 
 from __future__ import annotations
@@ -29,7 +30,10 @@ def worker_pool(workers: int):
 
 def _exit_with_parent(parent_pid: int) -> None:
     """Worker initializer: a daemon thread that ends this process once ``parent_pid`` is gone (the
-    worker is then re-parented, so its parent id changes)."""
+    worker is then re-parented, so its parent id changes); one thread per numerical library."""
+    from houseditto.threads import limit_threads
+
+    limit_threads(1)
 
     def watch() -> None:
         while os.getppid() == parent_pid:

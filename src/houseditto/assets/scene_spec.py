@@ -117,9 +117,10 @@ def resolve_scene_path(path: str | Path) -> Path:
 
 def load_scene(path: str | Path, confine: bool = False) -> SceneSpec:
     """Read and validate a ``scene.json`` and the URDFs it names (see
-    :func:`~houseditto.assets.urdf_model.read_urdf`), or a lone URDF (:func:`urdf_scene`); every problem is an :class:`InputFileError`
-    naming the file. With ``confine`` the URDF paths and the mesh paths inside the URDFs must lie in
-    the scene file's folder: an absolute path, or ``..`` (or a link) leaving it, is refused."""
+    :func:`~houseditto.assets.urdf_model.read_urdf`), or a lone URDF (:func:`urdf_scene`); every
+    problem is an :class:`InputFileError` naming the file. With ``confine`` the URDF paths and the
+    mesh paths inside the URDFs must lie in the scene file's folder: an absolute path, or ``..`` (or
+    a link) leaving it, is refused."""
     from houseditto.assets.urdf_model import read_urdf
 
     path = resolve_scene_path(path)

@@ -28,6 +28,9 @@ def main(argv: list[str] | None = None) -> int:
     from houseditto.logs import configure
 
     configure(quiet=getattr(args, "quiet", False))
+    from houseditto.threads import limit_threads
+
+    limit_threads(1)  # training sets its own torch threads (--threads)
     try:
         return int(args.func(args) or 0)
     except HousedittoError as exc:

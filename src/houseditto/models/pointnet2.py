@@ -15,19 +15,27 @@ from torch import nn
 def farthest_point_sample(xyz: torch.Tensor, m: int, start: torch.Tensor | None = None) -> torch.Tensor:
     """(B, m) int64 indices of ``m`` farthest-point samples of ``xyz`` (B, N, 3).
 
-    ``start`` (B,) picks the first point (default index 0, deterministic).
+    ``start`` (B,) picks the first point (default index 0, deterministic). Each iteration updates the
+    squared distance to the newest centroid coordinate by coordinate, (x − cx)² + (y − cy)² + (z − cz)²,
+    on contiguous (B, N) planes in preallocated buffers: exact differences (no |x|² − 2x·c + |c|²
+    cancellation), ~3× faster on one thread than a batched matrix product of shape (N, 3) × (3, 1),
+    and no thread hand-off per iteration — with two threads on a busy CPU that product ran 20–80× slower.
     """
     b, n, _ = xyz.shape
     m = min(m, n)
+    planes = xyz.permute(2, 0, 1).contiguous()  # (3, B, N)
     idx = torch.zeros(b, m, dtype=torch.long, device=xyz.device)
-    dist = torch.full((b, n), float("inf"), device=xyz.device)
+    dist = torch.full((b, n), float("inf"), dtype=xyz.dtype, device=xyz.device)
+    d, term = torch.empty_like(dist), torch.empty_like(dist)
     far = torch.zeros(b, dtype=torch.long, device=xyz.device) if start is None else start
     rows = torch.arange(b, device=xyz.device)
-    sq = (xyz * xyz).sum(-1)
     for i in range(m):
         idx[:, i] = far
-        c = xyz[rows, far]  # (B, 3); |x − c|² = |x|² − 2 x·c + |c|² (one bmm, ~2× faster than a difference)
-        d = sq - 2.0 * torch.bmm(xyz, c[:, :, None]).squeeze(-1) + (c * c).sum(-1, keepdim=True)
+        c = xyz[rows, far]  # (B, 3)
+        torch.sub(planes[0], c[:, 0:1], out=d).mul_(d)
+        for axis in (1, 2):
+            torch.sub(planes[axis], c[:, axis:axis + 1], out=term).mul_(term)
+            d.add_(term)
         torch.minimum(dist, d, out=dist)
         far = dist.argmax(-1)
     return idx
@@ -80,7 +88,9 @@ def three_nn_interpolate(xyz_dst: torch.Tensor, xyz_src: torch.Tensor, feats_src
 class SharedMLP(nn.Module):
     """Linear + BatchNorm + ReLU layers over the last (channel) axis of a (..., C) tensor.
 
-    Channel-last linear layers run ~1.7× faster on a CPU than the usual 1×1 convolutions.
+    Channel-last linear layers run ~1.7× faster on a CPU than the usual 1×1 convolutions. In eval mode
+    each BatchNorm, an affine map of its running statistics, is folded into its linear layer's weight
+    and bias (one matrix product with bias, the ReLU in place: no normalisation pass, no extra tensors).
     """
 
     def __init__(self, channels: list[int]):
@@ -91,8 +101,17 @@ class SharedMLP(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         shape = x.shape[:-1]
         for lin, bn in zip(self.linears, self.norms):
-            x = torch.relu(bn(lin(x).reshape(-1, lin.out_features))).reshape(*shape, lin.out_features)
+            if self.training:
+                x = torch.relu(bn(lin(x).reshape(-1, lin.out_features))).reshape(*shape, lin.out_features)
+            else:
+                x = nn.functional.linear(x, *_fold_batch_norm(lin, bn)).relu_()
         return x
+
+
+def _fold_batch_norm(lin: nn.Linear, bn: nn.BatchNorm1d) -> tuple[torch.Tensor, torch.Tensor]:
+    """Weight and bias of ``bn(lin(x))`` in eval mode as one affine map (``lin`` has no bias)."""
+    scale = bn.weight * torch.rsqrt(bn.running_var + bn.eps)
+    return lin.weight * scale[:, None], bn.bias - bn.running_mean * scale
 
 
 class SetAbstractionMSG(nn.Module):
