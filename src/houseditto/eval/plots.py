@@ -10,7 +10,6 @@ written and the tables are unchanged.
 
 from __future__ import annotations
 
-import io
 import logging
 from pathlib import Path
 
@@ -56,7 +55,7 @@ def benchmark_figure(t: dict, path: str | Path, title: str = "") -> Path | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from houseditto.io_utils import atomic_write_bytes
+    from houseditto.io_utils import atomic_write_png
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
     _bars(left, t.get("table1", {}), TABLE1_BARS, "fraction")
@@ -67,8 +66,4 @@ def benchmark_figure(t: dict, path: str | Path, title: str = "") -> Path | None:
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-    return Path(path)
+    return atomic_write_png(path, fig)

@@ -17,6 +17,14 @@ from houseditto.conventions import PULL_M, quat_to_matrix, unit
 from houseditto.types import PullObservation, PullResult, PullTruth
 
 BALL_RADIUS_M = 0.015
+"""Radius of the floating ball that stands for the gripper (m)."""
+BALL_MASS_KG = 0.1
+"""Its mass (kg): light against any part, so the drive's force, not its inertia, moves the part."""
+GRASP_MAX_FORCE_N = 1e4
+"""Strength of the point-to-point constraint holding the ball to the grasped link (N): a grasp
+that does not slip (the drive's ``max_force_n`` limits the pull)."""
+RAY_START_M = 0.002
+"""The room test's rays start this far out of the surface: a ray starting inside a solid reports no hit."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +45,9 @@ class PullConfig:
     """Steps over which progress is measured for the stall test."""
     stall_progress_m: float = 0.003
     """The pull stops when the contact moved less than this over ``stall_window`` steps (m)."""
+    touch_reach_m: float = 0.03
+    """The grasp finds the surface along a ray from this far in front of the grasp point to as far
+    behind it (m)."""
 
 
 def pull_directions(normal) -> dict[str, np.ndarray]:
@@ -66,7 +77,7 @@ class FloatingBallGripper:
         starts, ends = [], []
         for off in ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)):
             o = np.asarray(point) + BALL_RADIUS_M * (off[0] * a + off[1] * b)
-            starts.append(o + n * 0.002)  # rays that start inside a solid report no hit: start close
+            starts.append(o + n * RAY_START_M)
             ends.append(o + n * (BALL_RADIUS_M + self.cfg.clearance_m))
         hits = pb.rayTestBatch([list(s) for s in starts], [list(e) for e in ends], physicsClientId=cid)
         return all(h[0] < 0 for h in hits)
@@ -75,7 +86,8 @@ class FloatingBallGripper:
         """The (body, link, world contact point) a short ray along −normal hits near ``point``, or None."""
         pb, cid = self.world.pb, self.world.cid
         n = unit(normal)
-        hit = pb.rayTest(list(np.asarray(point) + n * 0.03), list(np.asarray(point) - n * 0.03),
+        reach = self.cfg.touch_reach_m
+        hit = pb.rayTest(list(np.asarray(point) + n * reach), list(np.asarray(point) - n * reach),
                          physicsClientId=cid)[0]
         if hit[0] < 0:
             return None
@@ -98,7 +110,7 @@ class FloatingBallGripper:
             return PullResult(obs, PullTruth({j.name: 0.0 for j in world.joints}, -1, -1))
         body, link, contact = touched
         ball_col = pb.createCollisionShape(pb.GEOM_SPHERE, radius=BALL_RADIUS_M, physicsClientId=cid)
-        ball = pb.createMultiBody(0.1, ball_col, -1, list(contact), physicsClientId=cid)
+        ball = pb.createMultiBody(BALL_MASS_KG, ball_col, -1, list(contact), physicsClientId=cid)
         pb.setCollisionFilterGroupMask(ball, -1, 0, 0, physicsClientId=cid)
         if link >= 0:
             com_pos, com_orn = pb.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=cid)[:2]
@@ -107,7 +119,7 @@ class FloatingBallGripper:
         local = quat_to_matrix(com_orn).T @ (contact - np.asarray(com_pos))
         grasp = pb.createConstraint(ball, -1, body, link, pb.JOINT_POINT2POINT, [0, 0, 0], [0, 0, 0],
                                     list(local), physicsClientId=cid)
-        pb.changeConstraint(grasp, maxForce=1e4, physicsClientId=cid)
+        pb.changeConstraint(grasp, maxForce=GRASP_MAX_FORCE_N, physicsClientId=cid)
         drive = pb.createConstraint(ball, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], list(contact),
                                     physicsClientId=cid)
         pos = contact.copy()

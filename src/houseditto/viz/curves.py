@@ -10,7 +10,6 @@ interactions with the geometric stage (``geo_iou``) or, for a network trained wi
 
 from __future__ import annotations
 
-import io
 import logging
 import math
 from pathlib import Path
@@ -39,7 +38,7 @@ def training_figure(histories: dict[str, list[dict]], path: str | Path) -> Path 
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
-    from houseditto.io_utils import atomic_write_bytes
+    from houseditto.io_utils import atomic_write_png
 
     cols = min(COLUMNS, len(histories))
     rows = math.ceil(len(histories) / cols)
@@ -61,8 +60,4 @@ def training_figure(histories: dict[str, list[dict]], path: str | Path) -> Path 
     for ax in axes.ravel()[len(histories):]:
         ax.axis("off")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-    return Path(path)
+    return atomic_write_png(path, fig)
