@@ -2,9 +2,8 @@
 
 Every executor runs the same function on the same arguments and each scene is evaluated from its own
 seeds, so the per-scene results do not depend on the executor (a test compares Ray and the local pool).
-A worker (pool process or Ray task) computes with one torch and one BLAS thread
-(:func:`~houseditto.threads.limit_threads`), so that workers do not oversubscribe the cores; the
-in-process executor keeps the process's setting (the CLI's: one each).
+A worker (pool process or Ray task) computes with one torch thread, so that workers do not
+oversubscribe the cores; the in-process executor keeps torch's thread setting.
 """
 
 from __future__ import annotations
