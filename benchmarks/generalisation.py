@@ -70,9 +70,10 @@ VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
 ``no-coverage``: without the coverage phase; ``skip-near-2cm``: a grasp is skipped within 2 cm
 of a found part's segment, not 4 cm; ``observe-240x180``, ``observe-160x120``: the close look's
-three renders at that resolution, not 320 × 240 (cheaper renders and fusion, sparser clouds); ``coverage-no-stop``: the coverage phase without its
-stop rule (to ``max_tries``: the records :mod:`benchmarks.stop_rules` replays); ``coverage-map-order``:
-the same with the tiles in the map's order, not the verifier's; ``no-colour-removal``: the map trained on the same broad
+three renders at that resolution, not 320 × 240 (cheaper renders and fusion, sparser clouds);
+``coverage-no-stop``: the coverage phase without its stop rule (to ``max_tries``: the records
+:mod:`benchmarks.stop_rules` replays); ``coverage-map-order``: the same with the tiles in the map's
+order, not the verifier's; ``no-colour-removal``: the map trained on the same broad
 data without colour removal (``--colour-free-p 0``; the verifier as shipped); ``apartment-weights``:
 the previous release's map and verifier (trained on the plain apartments only, with colour), coverage
 on, no adaptation;

@@ -13,7 +13,7 @@ PACKAGE = "houseditto"
 
 LAYERS = {  # a module may import modules of its own layer or lower ones, never a higher one
     0: ("conventions", "types", "robot", "errors", "io_utils", "outputs", "logs", "geometry", "scan_io",
-        "workers"),
+        "workers", "threads"),
     1: ("sim", "assets", "models", "weights", "validation_source"),
     2: ("pipeline",),
     3: ("export", "viz"),

@@ -19,10 +19,12 @@ TINY_ART = ArticulationNetConfig(levels=((64, (0.1,), (8,), ((16, 16),)), (16, (
 
 
 def tiny_affordance_config(root, out) -> AffordanceTrainConfig:
-    """Two epochs of the tiny affordance net on the tiny dataset at ``root``, into ``out``."""
+    """Two epochs of the tiny affordance net on the tiny dataset at ``root``, into ``out``, on one torch
+    thread (as every command computes, ``houseditto.threads``): a run in a fresh process and one in this
+    test process, whose thread count earlier tests' commands set, then add in the same order."""
     return AffordanceTrainConfig(data=(str(root),), val=(str(root),), out=str(out), epochs=2, batch_size=4,
                                  n_points=256, blocks_per_scene=4, val_blocks_per_scene=2, val_scenes_for_hotspots=1,
-                                 net=TINY_AFF)
+                                 net=TINY_AFF, threads=1)
 
 
 def test_affordance_training_resumes_and_reloads(dataset, tmp_path):
