@@ -48,7 +48,6 @@ def _variants() -> dict[str, SystemConfig]:
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
         "skip-near-2cm": replace(base, explore=replace(ex, skip_near_part_m=0.02)),
         "observe-240x180": replace(base, observe=replace(base.observe, width=240, height=180)),
-        "observe-160x120": replace(base, observe=replace(base.observe, width=160, height=120)),
         "coverage-no-stop": replace(base, explore=replace(ex, coverage=replace(
             ex.coverage, min_score=0.0, patience=0))),
         "coverage-map-order": replace(base, explore=replace(ex, coverage=replace(
@@ -69,8 +68,8 @@ def _variants() -> dict[str, SystemConfig]:
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
 ``no-coverage``: without the coverage phase; ``skip-near-2cm``: a grasp is skipped within 2 cm
-of a found part's segment, not 4 cm; ``observe-240x180``, ``observe-160x120``: the close look's
-three renders at that resolution, not 320 × 240 (cheaper renders and fusion, sparser clouds);
+of a found part's segment, not 4 cm; ``observe-240x180``: the close look's
+three renders at 240 × 180, not 320 × 240 (cheaper renders and fusion, sparser clouds);
 ``coverage-no-stop``: the coverage phase without its stop rule (to ``max_tries``: the records
 :mod:`benchmarks.stop_rules` replays); ``coverage-map-order``: the same with the tiles in the map's
 order, not the verifier's; ``no-colour-removal``: the map trained on the same broad
