@@ -83,20 +83,20 @@ def run_one(job: tuple[str, str, str]) -> str:
     """Worker: one (variant, scene folder, output file); returns a one-line summary."""
     import tempfile
 
-    import torch
-
     from houseditto.app import run_scene
+    from houseditto.threads import limit_threads
 
-    torch.set_num_threads(1)
+    limit_threads(1)
     variant, scene, out_file = job
     cfg = VARIANTS[variant]
+    digest = config_digest(cfg)  # of the code this process loaded, read before the run (not after it)
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_scene(scene, tmp, cfg, progress=False)
     ev, st = summary["evaluation"], summary["stats"]
     rows = ev["rows"]
     types = [t["joint_type"] for t in ev["truth_parts"]]
     found_types = [types[i] for i in ev["found"]]
-    record = {"variant": variant, "scene": Path(scene).name, "digest": config_digest(cfg),
+    record = {"variant": variant, "scene": Path(scene).name, "digest": digest,
               "true_parts": ev["true_parts"], "found": len(ev["found"]), "predicted": ev["predicted_parts"],
               "true_prismatic": types.count("prismatic"), "found_prismatic": found_types.count("prismatic"),
               "true_revolute": types.count("revolute"), "found_revolute": found_types.count("revolute"),

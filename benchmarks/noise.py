@@ -78,17 +78,17 @@ def run_one(job: tuple[str, str, str]) -> str:
     """Worker: one (condition, scene folder, output file); returns a one-line summary."""
     import tempfile
 
-    import torch
-
     from houseditto.app import run_scene
+    from houseditto.threads import limit_threads
 
-    torch.set_num_threads(1)
+    limit_threads(1)
     condition, scene, out_file = job
+    stamp = digest(condition)  # of the code this process loaded, read before the run (not after it)
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_scene(scene, tmp, _config(condition), progress=False)
     ev = summary["evaluation"]
     types = [t["joint_type"] for t in ev["truth_parts"]]
-    record = {"condition": condition, "digest": digest(condition),
+    record = {"condition": condition, "digest": stamp,
               "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
               "true_parts": ev["true_parts"], "found": len(ev["found"]), "predicted": ev["predicted_parts"],
               "true_revolute": types.count("revolute"), "true_prismatic": types.count("prismatic"),

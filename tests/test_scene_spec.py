@@ -305,8 +305,7 @@ def test_bad_lone_urdfs_get_clear_errors(tmp_path):
     with pytest.raises(InputFileError) as err:
         load_scene(tmp_path / "r.urdf")
     assert str(err.value).startswith(str(tmp_path / "r.urdf")) and "\n" not in str(err.value)
-    spec = load_scene(_write(tmp_path, {**GOOD, "meta": {"floor_slab_margin_m": -1}}))
-    from houseditto.sim.world import PyBulletWorld
-
-    with pytest.raises(InputFileError, match="floor_slab_margin_m must be a number"):
-        PyBulletWorld(spec)
+    for bad, problem in ((-1, "must be ≥ 0"), (1e3, "must be ≤ 100"), (True, "must be a number"),
+                         ("1", "must be a number")):
+        with pytest.raises(InputFileError, match=f"meta.floor_slab_margin_m {problem}"):
+            load_scene(_write(tmp_path, {**GOOD, "meta": {"floor_slab_margin_m": bad}}))

@@ -18,8 +18,9 @@ Keys not listed here are an error (a typo must not be silently ignored); values 
 :func:`~houseditto.assets.urdf_model.read_urdf`). ``load_scene(path, confine=True)`` refuses URDF and
 mesh paths that leave the scene folder (for scenes from untrusted sources).
 
-``meta.floor_slab_margin_m`` (optional, metres): the simulated world adds a grey floor slab, top at
-z = 0, under every object's footprint grown by this margin — for scenes that bring no floor.
+``meta.floor_slab_margin_m`` (optional, metres, in [0, :data:`FLOOR_SLAB_MAX_MARGIN_M`]): the simulated
+world adds a grey floor slab, top at z = 0, under every object's footprint grown by this margin — for
+scenes that bring no floor.
 
 A lone ``.urdf`` file is a scene too (:func:`urdf_scene`): the object alone, fixed, unrotated, standing
 on such a floor (its base at (0, 0, lift) with the lift that puts its lowest point at z = 0, recorded
@@ -55,6 +56,8 @@ SCENE_FORMAT_VERSION = 1
 FLOOR_SLAB_MARGIN_KEY = "floor_slab_margin_m"
 LONE_URDF_FLOOR_MARGIN_M = 1.0
 """Floor around a lone URDF beyond its footprint (m): room for doors to swing and for the scan's eyes."""
+FLOOR_SLAB_MAX_MARGIN_M = 100.0
+"""Largest ``meta.floor_slab_margin_m`` accepted (m): a floor wider than a building is a typo."""
 _OBJECT_KEYS = {"urdf", "position", "orientation_xyzw", "scale", "name", "category", "fixed_base"}
 
 
@@ -157,14 +160,18 @@ def load_scene(path: str | Path, confine: bool = False) -> SceneSpec:
     meta = doc.get("meta", {})
     if not isinstance(meta, dict):
         raise InputFileError(path, "'meta' must be a JSON object")
+    if FLOOR_SLAB_MARGIN_KEY in meta:
+        margin = as_finite_float(meta[FLOOR_SLAB_MARGIN_KEY], path, f"meta.{FLOOR_SLAB_MARGIN_KEY}", minimum=0.0,
+                                 maximum=FLOOR_SLAB_MAX_MARGIN_M)
+        meta = {**meta, FLOOR_SLAB_MARGIN_KEY: margin}
     name = as_str(doc["name"], path, "name") if "name" in doc else path.parent.name
     return SceneSpec(out, name, meta, path)
 
 
 def urdf_scene(path: str | Path, confine: bool = False) -> SceneSpec:
     """A scene of one URDF object (checked by :func:`~houseditto.assets.urdf_model.read_urdf`): named
-    ``STEM_0``, its base at the origin, unrotated, unit scale, fixed; ``confine`` keeps its meshes in
-    the URDF's folder."""
+    ``STEM_0``, unrotated, unit scale, fixed, its base at (0, 0, lift) — lifted so that its lowest point
+    stands on the floor slab at z = 0 (module docstring); ``confine`` keeps its meshes in the URDF's folder."""
     from houseditto.assets.urdf_model import read_urdf
 
     path = Path(path)

@@ -83,7 +83,7 @@ def _run(s, common) -> None:
     s.add_argument("--preset", choices=presets, default="default",
                    help=f"named settings (houseditto.pipeline.system.PRESETS): {', '.join(presets)} (default: default)")
     s.add_argument("--scene", default=None, help="scene.json, a folder holding one, or a lone .urdf "
-                   "(the object at the origin; default: the built-in demo apartment, in no split)")
+                   "(the object lifted onto a floor at z = 0; default: the built-in demo apartment, in no split)")
     s.add_argument("--out", default="out", help="output folder (default out/)")
     s.add_argument("--scan", default=None, help="a real scan (.ply/.pcd/.npz, metres) instead of a simulated scene")
     s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
@@ -155,7 +155,8 @@ def _validation_set(s, common) -> None:
 
 
 def _scan(s, common) -> None:
-    s.add_argument("scene", help="scene.json, a folder holding one, or a lone .urdf (the object at the origin)")
+    s.add_argument("scene", help="scene.json, a folder holding one, or a lone .urdf "
+                   "(the object lifted onto a floor at z = 0)")
     s.add_argument("--out", required=True, help="output .npz")
     scan_presets = preset_names("houseditto.sim.sensing", "SCAN_PRESETS")
     s.add_argument("--preset", choices=scan_presets, default="default",

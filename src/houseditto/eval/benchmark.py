@@ -169,11 +169,12 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
 
 def _evaluate_to(path, f, cfg: BenchmarkConfig, prov: dict, one_thread: bool) -> dict:
     """One scene evaluated and written to ``f`` (atomically, stamped with the digest and ``prov``); a
-    worker process computes with ``one_thread`` so that workers do not oversubscribe the cores."""
-    import torch
+    worker process computes with ``one_thread`` (:func:`~houseditto.threads.limit_threads`) so that
+    workers do not oversubscribe the cores."""
+    from houseditto.threads import limit_threads
 
     if one_thread:
-        torch.set_num_threads(1)
+        limit_threads(1)
     r = {**evaluate_scene(path, cfg), "config_digest": prov["config_digest"], "provenance": prov}
     atomic_write_json(f, r)
     return r

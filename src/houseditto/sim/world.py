@@ -76,12 +76,9 @@ class PyBulletWorld:
     # --- loading ----------------------------------------------------------------------------------
     def _add_floor_slab(self, margin) -> None:
         """A static grey slab, top at z = 0, under every loaded body's footprint grown by ``margin``
-        (m): the floor of a scene that brings none (a lone URDF). Part of :meth:`scene_bounds`; no object."""
+        (m, validated by :func:`~houseditto.assets.scene_spec.load_scene`): the floor of a scene that brings
+        none (a lone URDF). Part of :meth:`scene_bounds`; no object."""
         pb, cid = self.pb, self.cid
-        if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0.0 <= margin <= 100.0:
-            self.close()
-            raise InputFileError(self.scene.path or "scene",
-                                 f"meta.{FLOOR_SLAB_MARGIN_KEY} must be a number of metres in [0, 100], got {margin!r}")
         lo, hi = self.scene_bounds()
         half = np.array([(hi[0] - lo[0]) / 2 + margin, (hi[1] - lo[1]) / 2 + margin, FLOOR_SLAB_THICKNESS_M / 2])
         centre = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, -FLOOR_SLAB_THICKNESS_M / 2]
