@@ -5,7 +5,7 @@ reference to it in the loaded modules replaced) by a timer that adds its wall ti
 stages active when it was called, so ``renders`` under ``scan`` and ``renders`` under ``observe`` are
 told apart, and a stage's time includes its children's. No profiler runs: the wrappers cost a few
 microseconds a call. The table gives each path's total seconds, calls, milliseconds per call and share
-of the whole run (wall clock, 1 torch thread unless told).
+of the whole run (wall clock, 1 thread unless told: :func:`~houseditto.threads.limit_threads`).
 """
 
 from __future__ import annotations
@@ -127,13 +127,13 @@ def markdown(rows: list[dict], title: str) -> str:
 
 
 def profile_run(scene: str | Path | None, out_dir: str | Path, cfg=None, threads: int = 1) -> tuple[list[dict], dict]:
-    """Run the system once on ``scene`` (None: the default scene) with every stage timed; the rows
-    (:meth:`StageTimer.rows`) and the run's summary."""
-    import torch
-
+    """Run the system once on ``scene`` (None: the default scene) with every stage timed, on ``threads``
+    threads (:func:`~houseditto.threads.limit_threads`); the rows (:meth:`StageTimer.rows`) and the
+    run's summary."""
     from houseditto import app
+    from houseditto.threads import limit_threads
 
-    torch.set_num_threads(threads)
+    limit_threads(threads)
     with StageTimer() as timer:  # app.run_scene looked up inside: the wrapped one
         summary = app.run_scene(scene, out_dir, cfg or app.DEFAULT, progress=False)
     return timer.rows(), summary
@@ -155,7 +155,7 @@ def stage_report(scene: str | Path | None, out: str | Path, threads: int = 1) ->
     st, head = summary["stats"], summary["headline"]
     title = (f"`houseditto run` on {scene or 'the demo apartment'}: {rows[0]['seconds']:.1f} s, "
              f"{head['parts found']} parts found, {st['hotspots_tried']} tries, {st['pulls']} pulls "
-             f"({platform.machine()}, {threads} torch thread(s))")
+             f"({platform.machine()}, {threads} thread(s))")
     text = markdown(rows, title)
     atomic_write_text(out / "stages.md", text)
     atomic_write_json(out / "stages.json", {"commit": git_commit(), "title": title, "rows": rows,

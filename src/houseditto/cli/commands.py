@@ -220,7 +220,9 @@ def cmd_run(args) -> int:
     from houseditto.errors import InputFileError
     from houseditto.outputs import check_output_dir, staged_dir
     from houseditto.pipeline.system import PRESETS, default_scene
+    from houseditto.threads import available_cores, limit_threads
 
+    limit_threads(args.threads or available_cores())
     cfg = apply(PRESETS[args.preset], args, SYSTEM_FLAGS)
     cfg = replace(cfg, explore=apply(cfg.explore, args, ("max_hotspots_tried", "refine_rounds")))
     if (args.scan or args.interactions) and not (args.scan and args.interactions):

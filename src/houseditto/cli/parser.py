@@ -27,6 +27,17 @@ SPLITS = ["train", "val", "dev-test"]
 EVAL_SPLITS = ["val", "dev-test", "test"]
 
 
+def _threads(text: str) -> int:
+    """A ``--threads`` count: an integer ≥ 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
 def _categories() -> list[str]:
     from houseditto.assets.furniture import ARTICULATED
 
@@ -88,6 +99,10 @@ def _run(s, common) -> None:
     s.add_argument("--scan", default=None, help="a real scan (.ply/.pcd/.npz, metres) instead of a simulated scene")
     s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
     s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis (with --scan)")
+    s.add_argument("--threads", type=_threads, default=None,
+                   help="threads for torch and for the geometric stage's candidate fits, which then run side by "
+                        "side with the same results (default: the cores this process may use; 1 when other "
+                        "jobs share the machine)")
     s.add_argument("--level", action="store_true",
                    help="with --scan: fix millimetre units and level the floor to z = 0 first; input_frame.json "
                         "gives the transform and the joints back in the scan's own frame")
@@ -218,7 +233,8 @@ def _bench(s, common) -> None:
                    "(default: the built-in demo apartment)")
     s.add_argument("--out", default="results/speed", help="writes OUT/stages.md and OUT/stages.json "
                    "(default results/speed)")
-    s.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    s.add_argument("--threads", type=_threads, default=1,
+                   help="threads for torch and the geometric stage (default 1, as benchmark workers run)")
 
 
 def _view(s, common) -> None:

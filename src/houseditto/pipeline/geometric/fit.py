@@ -137,13 +137,28 @@ def _in_plane_refit(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache,
     return refit
 
 
+def _map_threads(fn, items: list) -> list:
+    """``[fn(x) for x in items]``, side by side on up to :func:`~houseditto.threads.compute_threads`
+    threads (the candidates' fits share only read-only clouds and trees: the same results in the same
+    order, sooner when the process may use several cores)."""
+    from houseditto.threads import compute_threads
+
+    n = min(compute_threads(), len(items))
+    if n <= 1:
+        return [fn(x) for x in items]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(n, thread_name_prefix="fit") as pool:
+        return list(pool.map(fn, items))
+
+
 def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
     ``candidates``: (before mask, after mask, extra start rotations (3, 3) — the network's motion for
-    its own mask). For each candidate with ``min_points`` per cloud: its start (:func:`_start`), then
-    refinement (:func:`_refine`); the candidate's refined motion must rotate at most
-    ``max_rotation_deg``. Of the candidates whose refined motion explains within ``score_tie`` of the
+    its own mask). For each candidate with ``min_points`` per cloud (side by side: :func:`_map_threads`):
+    its start (:func:`_start`), then refinement (:func:`_refine`); the candidate's refined motion must
+    rotate at most ``max_rotation_deg``. Of the candidates whose refined motion explains within ``score_tie`` of the
     most (:func:`explained_fraction`) — among those whose fit is :func:`acceptable`, when any is — the
     one with the lowest residual wins: on val interactions the residual picks the better axis
     wherever the network's and the change-detection candidates disagree; a flat part's rotation about
@@ -157,12 +172,15 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     cache = segmentation_cache(b, a, cfg)
     score = explained_fraction(b, a, c0, cfg, tree=cache[0][0])  # the after cloud's tree, built once
     anchor = (c0, c1, cfg.anchor_weight)
-    results = []
-    for mb, ma, extra_starts in candidates:
-        if mb.sum() < cfg.min_points or ma.sum() < cfg.min_points:
-            continue
+    usable = [c for c in candidates if c[0].sum() >= cfg.min_points and c[1].sum() >= cfg.min_points]
+
+    def candidate_fit(candidate):
+        mb, ma, extra_starts = candidate
         r, t = _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg, anchor)
-        fit = _refine(b, a, r, t, c0, c1, cfg, cache, anchor)
+        return _refine(b, a, r, t, c0, c1, cfg, cache, anchor)
+
+    results = []
+    for fit in _map_threads(candidate_fit, usable):
         if fit is not None and rotation_angle(fit.rotation) <= np.deg2rad(cfg.max_rotation_deg):
             results.append((score(fit.rotation, fit.translation), -fit.rmse_m, fit))
     if not results:

@@ -104,10 +104,24 @@ class PartBook:
     def __init__(self, cfg: ExploreConfig):
         self.cfg = cfg
         self.parts: list[DiscoveredPart] = []
+        self._trees: dict[int, tuple] = {}  # id(part) -> (its segment, that segment's k-d tree)
 
     def covers(self, point: np.ndarray) -> bool:
-        """Whether ``point`` (3,) lies within ``skip_near_part_m`` of a found part's segment."""
-        return bool(self.parts) and bool(near_segments(point[None], self.parts, self.cfg.skip_near_part_m)[0])
+        """Whether ``point`` (3,) lies within ``skip_near_part_m`` of a found part's segment (each
+        segment's k-d tree built once: the loop asks this of every hotspot and grasp it considers)."""
+        radius = self.cfg.skip_near_part_m
+        return any(self._tree(p).query(point, distance_upper_bound=radius)[0] <= radius for p in self.parts)
+
+    def _tree(self, part: DiscoveredPart):
+        """The k-d tree of ``part``'s segment (:func:`~houseditto.pipeline.scene_model.near_segments`'s:
+        SciPy's default), rebuilt when the part's segment is another array (a merge replaces it)."""
+        from scipy.spatial import cKDTree
+
+        cached = self._trees.get(id(part))
+        if cached is None or cached[0] is not part.segment_xyz:
+            cached = (part.segment_xyz, cKDTree(part.segment_xyz))
+            self._trees[id(part)] = cached
+        return cached[1]
 
     def add(self, part: DiscoveredPart) -> bool:
         """File ``part``: merged into the found part it is (False) or added as a new one (True)."""
