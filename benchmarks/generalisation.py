@@ -103,6 +103,7 @@ def run_one(job: tuple[str, str, str]) -> str:
               "axis_deg": {jt: [r["axis_deg"] for r in rows if r["joint_type"] == jt]
                            for jt in ("prismatic", "revolute")},
               "tried": st["hotspots_tried"], "new_part_at_try": st["new_part_at_try"],
+              "deferred_tried_at_try": st["deferred_tried_at_try"],
               "coverage_tried": st["coverage_tried"],
               "coverage_new_parts": st["coverage_new_parts"], "hotspots": st["hotspots"],
               "hotspots_end": st["hotspots_end"], "coverage_new_part_at_try": st["coverage_new_part_at_try"],

@@ -97,6 +97,29 @@ def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
     assert err["axis_deg"] < 1.0 and err["pos_part_m"] < 0.02 and err["state_err"] < 1.0
 
 
+def test_candidate_fits_side_by_side_give_the_one_thread_estimate(pulled_door):
+    from houseditto.threads import compute_threads, limit_threads
+
+    joint, before, after, res = pulled_door
+    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
+    poor = JointEstimate("revolute", np.array([0.2, 0.0, 1.0]) / np.linalg.norm([0.2, 0, 1]), joint.pivot + 0.1,
+                         0.3, mb, ma, "network", 0.9)
+    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    c0, c1 = res.observed.contact_before, res.observed.contact_after
+    estimates = []
+    try:
+        for threads in (1, 2):
+            limit_threads(threads)
+            assert compute_threads() == threads
+            estimates.append(refine_with_geometry(poor, b, a, c0, c1))
+    finally:
+        limit_threads(1)
+    one, two = estimates
+    assert one.source == two.source == JointSource.GEOMETRY
+    assert np.array_equal(one.axis, two.axis) and np.array_equal(one.pivot, two.pivot) and one.state == two.state
+    assert np.array_equal(one.mobile_before, two.mobile_before) and np.array_equal(one.mobile_after, two.mobile_after)
+
+
 def test_an_unaccepted_fit_replaces_a_network_motion_that_explains_less(pulled_door):
     """With acceptance out of reach, the fit still wins against a wrong network motion (marked
     unaccepted), and loses to a network motion that explains the change as well as it does."""

@@ -35,3 +35,11 @@ def test_limit_threads_before_torch_loads_reaches_torch_when_it_does():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "1"
+
+
+def test_run_threads_must_be_a_positive_integer(tmp_path):
+    for bad in ("0", "-2", "two"):
+        out = subprocess.run([sys.executable, "-m", "houseditto.cli", "run", "--threads", bad, "--out",
+                              str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2 and "--threads" in out.stderr and "Traceback" not in out.stderr
+        assert not (tmp_path / "o").exists()

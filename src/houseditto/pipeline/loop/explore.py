@@ -59,6 +59,8 @@ class ExploreLog:
     merged: int = 0
     pulls: int = 0
     new_part_at: list = field(default_factory=list)
+    deferred_tried_at: list = field(default_factory=list)
+    """The try count at each try of a deferred hotspot (one handed out after every fresh one)."""
     hotspots_end: StopReason = StopReason.EXHAUSTED
     """Why the hotspot phase ended."""
     stop_reason: StopReason = StopReason.NO_COVERAGE
@@ -81,7 +83,8 @@ class ExploreLog:
                 "interaction_precision": self.precision, "skipped_on_found_part": self.skipped_on_part,
                 "deferred_near_failure": self.deferred, "no_room": self.no_room,
                 "merged_into_found_part": self.merged, "pulls": self.pulls,
-                "new_part_at_try": self.new_part_at, "hotspots_end": str(self.hotspots_end),
+                "new_part_at_try": self.new_part_at, "deferred_tried_at_try": self.deferred_tried_at,
+                "hotspots_end": str(self.hotspots_end),
                 "stop_reason": str(self.stop_reason), "coverage_tiles": self.coverage_tiles,
                 "coverage_tried": self.coverage_tried, "coverage_new_parts": self.coverage_parts,
                 "coverage_new_part_at_try": self.coverage_new_part_at,
@@ -149,6 +152,8 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
             log.skipped_on_part += 1
             continue
         attempt(h)
+        if queue.handed_deferred:
+            log.deferred_tried_at.append(log.tried)
     bar.close()
     log.stop_reason = log.hotspots_end
     if log.hotspots_end != StopReason.BUDGET and tiles is not None and cfg.coverage.enabled:

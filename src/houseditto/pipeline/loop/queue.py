@@ -43,6 +43,8 @@ class HotspotQueue:
         self.failed_points = np.zeros((0, 3))
         self.failed_normals = np.zeros_like(self.failed_points)
         self.deferred = 0
+        self.handed_deferred = False
+        """Whether the last hotspot :meth:`pop` handed out was a deferred one."""
         self._cos_defer = np.cos(np.deg2rad(cfg.defer_normal_deg))
 
     def near_failure(self, h: Hotspot, radius_m: float) -> bool:
@@ -58,7 +60,9 @@ class HotspotQueue:
                 self.later.append(h)
                 self.deferred += 1
                 continue
+            self.handed_deferred = False
             return h
+        self.handed_deferred = bool(self.later)
         return self.later.popleft() if self.later else None
 
     def rerank(self, ranker) -> None:
