@@ -91,7 +91,12 @@ class ExploreConfig:
     patience: int = 150
     """Stop after this many attempted hotspots in a row found no new part (0: never)."""
     defer_near_failure_m: float = 0.25
-    """A hotspot within this distance of one whose pulls moved nothing, facing the same way, is tried last (m)."""
+    """A hotspot within this distance of one whose pulls moved nothing, facing the same way, is deferred:
+    tried after every fresh one, if at all (``max_deferred_tries``) (m)."""
+    max_deferred_tries: int = 0
+    """Deferred hotspots tried before the hotspot phase ends (0: none; at least the hotspot count: all,
+    the behaviour before 2026-12-23). Tried, 124 of them on the validation source and N on val
+    apartments 0–3 found no new part (``benchmarks/generalisation.py``, ``deferred_tried_at_try``)."""
     defer_normal_deg: float = 30.0
     """Facing the same way: normals within this angle (degrees)."""
     spread_cell_m: float = 1.0

@@ -5,9 +5,10 @@ For each hotspot from the queue (:mod:`~houseditto.pipeline.loop.queue`) not on 
 (:func:`~houseditto.pipeline.loop.trial.try_hotspot`); a success is estimated and refined
 (:mod:`~houseditto.pipeline.loop.refine`) into a part (:func:`~houseditto.pipeline.loop.rounds.part_from_rounds`),
 filed as new or merged into the one it is. The scene is reset to its scanned state after every
-hotspot. The hotspot phase ends when the queue is empty or after ``patience`` tries in a row found no
-new part; then the coverage phase (:mod:`~houseditto.pipeline.loop.coverage`) tries the planar regions
-no part covers yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent.
+hotspot. The hotspot phase ends when the queue is empty, when its deferred hotspots (near a failure)
+are reached past ``max_deferred_tries``, or after ``patience`` tries in a row found no new part; then
+the coverage phase (:mod:`~houseditto.pipeline.loop.coverage`) tries the planar regions no part covers
+yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent.
 ``max_hotspots_tried`` bounds the tries of both phases. The log says why each phase ended. With a
 ``ranker`` (:mod:`~houseditto.pipeline.loop.adaptation`) every outcome re-ranks the untried hotspots
 and the order of the tiles: the scene's own outcomes are labels.
@@ -38,6 +39,7 @@ SCORE_DECIMALS = 4
 
 class StopReason(StrEnum):
     EXHAUSTED = "every hotspot handled"
+    DEFERRED = "every fresh hotspot handled; those deferred near a failure past max_deferred_tries"
     BUDGET = "max_hotspots_tried reached"
     PATIENCE = "patience: no new part in a row of tries"
     COVERED = "every planar region tried or covered by a found part"
@@ -147,6 +149,9 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
         bar.update()
         if (reason := _stop(log, cfg)) is not None:
             log.hotspots_end = reason
+            break
+        if queue.handed_deferred and len(log.deferred_tried_at) >= cfg.max_deferred_tries:
+            log.hotspots_end = StopReason.DEFERRED
             break
         if book.covers(h.point):
             log.skipped_on_part += 1
