@@ -8,7 +8,8 @@ Each configuration is a fresh ``houseditto run`` process (``--threads N``; ``--p
 command with the package imported from another checkout's ``src`` — e.g. a ``git worktree`` of an
 earlier commit — on that code's own thread setting); its wall time is measured around the process.
 Every run's ``articulation.json`` (its ``source`` path aside: each run writes its own scene folder)
-and ``segments.npz`` are compared with the first run's. Writes the JSON and a markdown table beside
+and ``segments.npz`` are compared with those of the shipped code's first run (the previous code's may
+differ: it is another loop). Writes the JSON and a markdown table beside
 it (``.md``). Run it on an otherwise idle machine: seconds across runs compare only so.
 """
 
@@ -61,17 +62,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     configs = [("previous code", None, args.previous)] if args.previous else []
     configs += [(f"{n} thread(s)", int(n), None) for n in args.threads.split(",")]
-    rows = []
+    rows, outputs = [], []
     with tempfile.TemporaryDirectory(prefix="hd_threads_") as tmp:
-        first = None
         for i, (name, threads, path) in enumerate(configs):
             folder = Path(tmp) / f"run{i}"
             seconds = _run(folder, threads, path)
-            outputs = _outputs(folder)
-            first = first or outputs
-            rows.append({"run": name, "threads": threads, "pythonpath": path, "seconds": round(seconds, 1),
-                         "same_outputs_as_first": _same(first, outputs)})
-            print(f"{name}: {seconds:.1f} s, outputs {'equal' if rows[-1]['same_outputs_as_first'] else 'DIFFER'}")
+            outputs.append(_outputs(folder))
+            rows.append({"run": name, "threads": threads, "pythonpath": path, "seconds": round(seconds, 1)})
+            print(f"{name}: {seconds:.1f} s")
+    reference = outputs[1 if args.previous else 0]  # the shipped code's first run
+    for r, o in zip(rows, outputs):
+        r["same_outputs_as_shipped_first"] = _same(reference, o)
     base = rows[0]["seconds"]
     for r in rows:
         r["speedup_vs_first"] = round(base / r["seconds"], 2)
@@ -82,9 +83,10 @@ def main(argv=None) -> int:
     title = f"`houseditto run` on the demo apartment by thread count (commit {meta['commit'][:10]}, {meta['machine']})"
     lines = [f"# {title}",
              "", f"Command: `{meta['command']}`; one run after the other, {meta['date']}.", "",
-             "| run | seconds | speed-up against the first | outputs equal to the first's |", "|---|---|---|---|"]
-    lines += [f"| {r['run']} | {r['seconds']:.1f} | {r['speedup_vs_first']:.2f}× | {r['same_outputs_as_first']} |"
-              for r in rows]
+             "| run | seconds | speed-up against the first | outputs equal to the shipped code's first run |",
+             "|---|---|---|---|"]
+    lines += [f"| {r['run']} | {r['seconds']:.1f} | {r['speedup_vs_first']:.2f}× | "
+              f"{r['same_outputs_as_shipped_first']} |" for r in rows]
     atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
     return 0
 
