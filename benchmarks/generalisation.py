@@ -47,7 +47,7 @@ def _variants() -> dict[str, SystemConfig]:
         "no-adaptation": replace(base, explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
         "skip-near-2cm": replace(base, explore=replace(ex, skip_near_part_m=0.02)),
-        "try-deferred": replace(base, explore=replace(ex, max_deferred_tries=1_000_000)),
+        "no-deferred": replace(base, explore=replace(ex, max_deferred_tries=0)),
         "observe-240x180": replace(base, observe=replace(base.observe, width=240, height=180)),
         "coverage-no-stop": replace(base, explore=replace(ex, coverage=replace(
             ex.coverage, min_score=0.0, patience=0))),
@@ -69,8 +69,8 @@ def _variants() -> dict[str, SystemConfig]:
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
 ``no-coverage``: without the coverage phase; ``skip-near-2cm``: a grasp is skipped within 2 cm
-of a found part's segment, not 4 cm; ``try-deferred``: every hotspot deferred near a failure is
-tried after the fresh ones (the loop before 2026-12-23); ``observe-240x180``: the close look's
+of a found part's segment, not 4 cm; ``no-deferred``: no hotspot deferred near a failure is tried
+(the hotspot phase ends with the fresh ones); ``observe-240x180``: the close look's
 three renders at 240 × 180, not 320 × 240 (cheaper renders and fusion, sparser clouds);
 ``coverage-no-stop``: the coverage phase without its stop rule (to ``max_tries``: the records
 :mod:`benchmarks.stop_rules` replays); ``coverage-map-order``: the same with the tiles in the map's

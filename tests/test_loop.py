@@ -56,13 +56,13 @@ def test_the_loop_finds_the_door_refines_its_axis_and_skips_the_rest_of_it():
     assert np.linalg.norm(np.cross(door.pivot - HINGE, [0, 0, 1])) < 0.01  # the hinge line, within 1 cm
     assert door.range[1] > np.deg2rad(45)  # the rounds' openings add up along the final axis
     # the second door hotspot lies on the found part; of the two wall hotspots the second is deferred
-    # next to the first's failure, and the phase ends there (max_deferred_tries 0)
-    assert log.skipped_on_part == 1 and log.deferred == 1 and log.tried == 2 and log.deferred_tried_at == []
-    assert log.succeeded == 1 and log.stop_reason == StopReason.DEFERRED
+    # next to the first's failure and then tried last
+    assert log.skipped_on_part == 1 and log.deferred == 1 and log.tried == 3 and log.deferred_tried_at == [3]
+    assert log.succeeded == 1 and log.stop_reason == StopReason.EXHAUSTED
     assert robot.angle == 0.0  # reset after every hotspot
     _, log = explore_hotspots(robot, hotspots, GeometricEstimator(),
-                              replace(CFG, spread_cell_m=0.0, max_deferred_tries=1))
-    assert log.tried == 3 and log.deferred_tried_at == [3] and log.stop_reason == StopReason.EXHAUSTED
+                              replace(CFG, spread_cell_m=0.0, max_deferred_tries=0))
+    assert log.tried == 2 and log.deferred_tried_at == [] and log.stop_reason == StopReason.DEFERRED
 
 
 def test_patience_and_budget_stop_the_loop_and_say_why():

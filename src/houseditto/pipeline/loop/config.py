@@ -93,10 +93,11 @@ class ExploreConfig:
     defer_near_failure_m: float = 0.25
     """A hotspot within this distance of one whose pulls moved nothing, facing the same way, is deferred:
     tried after every fresh one, if at all (``max_deferred_tries``) (m)."""
-    max_deferred_tries: int = 0
-    """Deferred hotspots tried before the hotspot phase ends (0: none; at least the hotspot count: all,
-    the behaviour before 2026-12-23). Tried, 124 of them on the validation source and N on val
-    apartments 0–3 found no new part (``benchmarks/generalisation.py``, ``deferred_tried_at_try``)."""
+    max_deferred_tries: int | None = None
+    """Deferred hotspots tried before the hotspot phase ends (None: every one; 0: none). On the
+    validation source none found 84 of 94 parts in 639 tries, against 83 in 651 with every one tried:
+    their 124 tries found no new part, but the coverage phase spent most of what they saved
+    (``results/generalisation/validation_source/experiments/``); not measured on val apartments yet."""
     defer_normal_deg: float = 30.0
     """Facing the same way: normals within this angle (degrees)."""
     spread_cell_m: float = 1.0

@@ -150,7 +150,8 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
         if (reason := _stop(log, cfg)) is not None:
             log.hotspots_end = reason
             break
-        if queue.handed_deferred and len(log.deferred_tried_at) >= cfg.max_deferred_tries:
+        if queue.handed_deferred and cfg.max_deferred_tries is not None and \
+                len(log.deferred_tried_at) >= cfg.max_deferred_tries:
             log.hotspots_end = StopReason.DEFERRED
             break
         if book.covers(h.point):
