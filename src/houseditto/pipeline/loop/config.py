@@ -97,7 +97,8 @@ class ExploreConfig:
     """Deferred hotspots tried before the hotspot phase ends (None: every one; 0: none). On the
     validation source none found 84 of 94 parts in 639 tries, against 83 in 651 with every one tried:
     their 124 tries found no new part, but the coverage phase spent most of what they saved
-    (``results/generalisation/validation_source/experiments/``); not measured on val apartments yet."""
+    (``results/generalisation/validation_source/experiments/``); on val apartments 0–3, 49 of 652 tries
+    were deferred ones and found one new part."""
     defer_normal_deg: float = 30.0
     """Facing the same way: normals within this angle (degrees)."""
     spread_cell_m: float = 1.0
