@@ -31,6 +31,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="results/speed")
     ap.add_argument("--scene", default=None, help="scene.json (default: the demo apartment)")
     ap.add_argument("--repeats", type=int, default=5, help="PointNet++ timings: repeats per size")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="threads of the timed run (default 2, as `houseditto run` on the 2-core machine)")
     ap.add_argument("--report-only", action="store_true",
                     help="rebuild OUT/speed.md from OUT/stages.md and OUT/pointnet.json (nothing timed)")
     args = ap.parse_args(argv)
@@ -38,13 +40,15 @@ def main(argv=None) -> int:
     if args.report_only:
         stages = (out / "stages.md").read_text().rstrip("\n")
     else:
-        stages = stage_report(args.scene, out)
+        stages = stage_report(args.scene, out, args.threads)
         pointnet_speed.main(["--out", str(out / "pointnet.json"), "--repeats", str(args.repeats)])
     pointnet = json.loads((out / "pointnet.json").read_text())
     pn = pointnet["rows"]
     commit = json.loads((out / "stages.json").read_text()).get("commit", "") if args.report_only else git_commit()
-    lines = [f"# Speed (commit {commit[:10]}, {platform.machine()}, {platform.python_version()}, "
-             "1 torch thread)", "", "Regenerate: `python benchmarks/speed.py --out results/speed`.", "", stages, "",
+    lines = [f"# Speed (commit {commit[:10]}, {platform.machine()}, {platform.python_version()}; the run's "
+             "threads in its title, the PointNet++ comparison on 1)", "",
+             "Regenerate: `python benchmarks/speed.py --out results/speed` (the run alone: "
+             "`houseditto bench --threads 2`).", "", stages, "",
              "### PointNet++: ours against the straightforward implementation (`benchmarks/pointnet_speed.py`, "
              f"commit {(pointnet.get('commit') or 'not recorded')[:10]})", "",
              "| points | max abs difference | inference: ours / straightforward (s) | ratio | training step: ours / "

@@ -7,10 +7,11 @@ one script, and the outputs checked equal.
 Each configuration is a fresh ``houseditto run`` process (``--threads N``; ``--previous``: the same
 command with the package imported from another checkout's ``src`` — e.g. a ``git worktree`` of an
 earlier commit — on that code's own thread setting); its wall time is measured around the process.
-Every run's ``articulation.json`` (its ``source`` path aside: each run writes its own scene folder)
-and ``segments.npz`` are compared with those of the shipped code's first run (the previous code's may
-differ: it is another loop). Writes the JSON and a markdown table beside
-it (``.md``). Run it on an otherwise idle machine: seconds across runs compare only so.
+Every run's ``articulation.json`` (its ``source`` path and timings aside: each run writes its own
+scene folder) and ``segments.npz`` are compared with those of the shipped code's first run (the
+previous code's may differ: it may run another loop, or write other stats), and their ``parts``
+alone (joints, ranges, segments' sizes, interactions). Writes the JSON and a markdown table beside it
+(``.md``). Run it on an otherwise idle machine: seconds across runs compare only so.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ def _run(out: Path, threads: int | None, pythonpath: str | None) -> float:
 def _outputs(folder: Path) -> tuple[dict, dict]:
     doc = json.loads((folder / "articulation.json").read_text())
     doc.pop("source", None)
+    doc.get("stats", {}).pop("timings_s", None)
     with np.load(folder / "segments.npz") as z:
         return doc, {k: z[k] for k in z.files}
 
@@ -73,6 +75,7 @@ def main(argv=None) -> int:
     reference = outputs[1 if args.previous else 0]  # the shipped code's first run
     for r, o in zip(rows, outputs):
         r["same_outputs_as_shipped_first"] = _same(reference, o)
+        r["same_parts_as_shipped_first"] = reference[0]["parts"] == o[0]["parts"]
     base = rows[0]["seconds"]
     for r in rows:
         r["speedup_vs_first"] = round(base / r["seconds"], 2)
@@ -83,10 +86,10 @@ def main(argv=None) -> int:
     title = f"`houseditto run` on the demo apartment by thread count (commit {meta['commit'][:10]}, {meta['machine']})"
     lines = [f"# {title}",
              "", f"Command: `{meta['command']}`; one run after the other, {meta['date']}.", "",
-             "| run | seconds | speed-up against the first | outputs equal to the shipped code's first run |",
-             "|---|---|---|---|"]
+             "| run | seconds | speed-up against the first | outputs equal to the shipped code's first run | "
+             "parts (joints, ranges, interactions) equal to its |", "|---|---|---|---|---|"]
     lines += [f"| {r['run']} | {r['seconds']:.1f} | {r['speedup_vs_first']:.2f}× | "
-              f"{r['same_outputs_as_shipped_first']} |" for r in rows]
+              f"{r['same_outputs_as_shipped_first']} | {r['same_parts_as_shipped_first']} |" for r in rows]
     atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
     return 0
 
