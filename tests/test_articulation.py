@@ -84,12 +84,19 @@ def pulled_door(tmp_path_factory):
     return joint, before, after, res
 
 
-def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
-    joint, before, after, res = pulled_door
+def _poor_network_estimate(pulled_door):
+    """(poor, true masks (mb, ma), clouds (b, a) float64): a revolute network estimate of the pulled
+    door, its axis 11° off and its pivot 0.1 m off on each axis, with the door's true mobile masks."""
+    joint, before, after, _ = pulled_door
     mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
     poor = JointEstimate("revolute", np.array([0.2, 0.0, 1.0]) / np.linalg.norm([0.2, 0, 1]), joint.pivot + 0.1,
                          0.3, mb, ma, "network", 0.9)
-    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    return poor, (mb, ma), (before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64))
+
+
+def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
+    joint, _, _, res = pulled_door
+    poor, (mb, ma), (b, a) = _poor_network_estimate(pulled_door)
     est = refine_with_geometry(poor, b, a, res.observed.contact_before, res.observed.contact_after)
     assert est.source == JointSource.GEOMETRY
     err = joint_errors(est, joint.joint_type, joint.axis, joint.pivot, res.truth.joint_deltas[joint.name],
@@ -100,11 +107,8 @@ def test_geometric_stage_corrects_a_poor_network_estimate(pulled_door):
 def test_candidate_fits_side_by_side_give_the_one_thread_estimate(pulled_door):
     from houseditto.threads import compute_threads, limit_threads
 
-    joint, before, after, res = pulled_door
-    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
-    poor = JointEstimate("revolute", np.array([0.2, 0.0, 1.0]) / np.linalg.norm([0.2, 0, 1]), joint.pivot + 0.1,
-                         0.3, mb, ma, "network", 0.9)
-    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    res = pulled_door[3]
+    poor, _, (b, a) = _poor_network_estimate(pulled_door)
     c0, c1 = res.observed.contact_before, res.observed.contact_after
     estimates = []
     try:
@@ -123,13 +127,10 @@ def test_candidate_fits_side_by_side_give_the_one_thread_estimate(pulled_door):
 def test_an_unaccepted_fit_replaces_a_network_motion_that_explains_less(pulled_door):
     """With acceptance out of reach, the fit still wins against a wrong network motion (marked
     unaccepted), and loses to a network motion that explains the change as well as it does."""
-    joint, before, after, res = pulled_door
-    mb, ma = before.cloud.truth.part_index == 0, after.cloud.truth.part_index == 0
-    b, a = before.cloud.xyz.astype(np.float64), after.cloud.xyz.astype(np.float64)
+    joint, _, _, res = pulled_door
+    poor, (mb, ma), (b, a) = _poor_network_estimate(pulled_door)
     strict = GeometryConfig(max_rmse_m=1e-6)
     delta = res.truth.joint_deltas[joint.name]
-    poor = JointEstimate("revolute", np.array([0.2, 0.0, 1.0]) / np.linalg.norm([0.2, 0, 1]), joint.pivot + 0.1,
-                         0.3, mb, ma, "network", 0.9)
     right = JointEstimate("revolute", joint.axis * np.sign(delta), joint.pivot, abs(delta), mb, ma, "network", 0.9)
     c0, c1 = res.observed.contact_before, res.observed.contact_after
     fitted = refine_with_geometry(poor, b, a, c0, c1, strict)
