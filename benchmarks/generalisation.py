@@ -48,6 +48,10 @@ def _variants() -> dict[str, SystemConfig]:
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
         "skip-near-2cm": replace(base, explore=replace(ex, skip_near_part_m=0.02)),
         "no-deferred": replace(base, explore=replace(ex, max_deferred_tries=0)),
+        "no-static-regions": replace(base, explore=replace(ex, static_regions=replace(ex.static_regions,
+                                                                                      fail_limit=0))),
+        "static-regions-2": replace(base, explore=replace(ex, static_regions=replace(ex.static_regions,
+                                                                                     fail_limit=2))),
         "observe-240x180": replace(base, observe=replace(base.observe, width=240, height=180)),
         "coverage-no-stop": replace(base, explore=replace(ex, coverage=replace(
             ex.coverage, min_score=0.0, patience=0))),
@@ -106,6 +110,7 @@ def run_one(job: tuple[str, str, str]) -> str:
                            for jt in ("prismatic", "revolute")},
               "tried": st["hotspots_tried"], "new_part_at_try": st["new_part_at_try"],
               "deferred_tried_at_try": st["deferred_tried_at_try"],
+              "skipped_static_region": st["skipped_static_region"], "static_regions": st["static_regions"],
               "coverage_tried": st["coverage_tried"],
               "coverage_new_parts": st["coverage_new_parts"], "hotspots": st["hotspots"],
               "hotspots_end": st["hotspots_end"], "coverage_new_part_at_try": st["coverage_new_part_at_try"],

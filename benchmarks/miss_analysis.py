@@ -60,6 +60,7 @@ def analyse_scene(scene_dir: str) -> dict:
         load_verifier,
         scene_hotspots,
         scene_ranker,
+        scene_regions,
         scene_tiles,
     )
     from houseditto.sim.robot import SimRobot
@@ -73,9 +74,11 @@ def analyse_scene(scene_dir: str) -> dict:
         scores = predict_affordance(load_affordance(cfg.affordance_weights), scan, cfg.block)
         hotspots = scene_hotspots(scan, scores, cfg, verifier)
         ranker = scene_ranker(scan, cfg, verifier)
-        tiles = scene_tiles(scan, scores, cfg, verifier, ranker) or []
+        regions = scene_regions(scan, cfg)
+        tiles = scene_tiles(scan, scores, cfg, verifier, ranker, regions) or []
         robot = _TracingRobot(sim)
-        parts, log = explore_hotspots(robot, hotspots, load_estimator(cfg), cfg.explore, False, tiles, ranker)
+        parts, log = explore_hotspots(robot, hotspots, load_estimator(cfg), cfg.explore, False, tiles, ranker,
+                                      regions)
         joints = sim.world.joints
     tries = [{"point": e["points"][0], "moved": np.max([np.abs(d) for _, d in e["pulls"]], axis=0)}
              for e in robot.episodes if e["pulls"]]

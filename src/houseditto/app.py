@@ -29,6 +29,7 @@ from houseditto.pipeline.system import (
     load_verifier,
     scene_hotspots,
     scene_ranker,
+    scene_regions,
     scene_tiles,
     static_points,
 )
@@ -78,8 +79,9 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         _stage(progress, f"{len(hotspots)} hotspots; interacting")
         t = time.perf_counter()
         ranker = scene_ranker(scan, cfg, verifier)
-        tiles = scene_tiles(scan, scores, cfg, verifier, ranker)
-        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles, ranker)
+        regions = scene_regions(scan, cfg)
+        tiles = scene_tiles(scan, scores, cfg, verifier, ranker, regions)
+        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles, ranker, regions)
         timings["interaction_s"] = time.perf_counter() - t
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)

@@ -85,13 +85,14 @@ def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifie
     hotspots that pulled)."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
-    from houseditto.pipeline.system import load_estimator, scene_ranker, scene_tiles
+    from houseditto.pipeline.system import load_estimator, scene_ranker, scene_regions, scene_tiles
 
     robot = RecordingRobot(sim)
     ranker = scene_ranker(scan, cfg.system, verifier)
-    tiles = scene_tiles(scan, scores, cfg.system, verifier, ranker)
+    regions = scene_regions(scan, cfg.system)
+    tiles = scene_tiles(scan, scores, cfg.system, verifier, ranker, regions)
     parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)), cfg.system.explore,
-                                  tiles=tiles, ranker=ranker)
+                                  tiles=tiles, ranker=ranker, regions=regions)
     sim.reset()
     episodes = [e for e in robot.episodes if e["pulls"]]
     match = match_scene(parts, scan.xyz, scan.truth)

@@ -136,10 +136,22 @@ def static_points(scan, parts, margin_m: float) -> np.ndarray:
     return ~near_segments(scan.xyz, parts, margin_m)
 
 
-def scene_tiles(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None, ranker=None) -> list | None:
-    """The coverage phase's tiles of ``scan`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`),
-    or None when the coverage phase is off. With a ``verifier`` (and ``coverage.verifier_prior``) every
-    grasp carries the verifier's score and the tiles follow it; its features go to ``ranker``."""
+def scene_regions(scan, cfg: SystemConfig):
+    """The planar regions of ``scan`` (:func:`~houseditto.pipeline.loop.coverage.scan_regions`) that
+    the coverage phase tiles and the loop's static-region memory uses; None when neither is on."""
+    from houseditto.pipeline.loop.coverage import scan_regions
+
+    if not cfg.explore.coverage.enabled and not cfg.explore.static_regions.fail_limit:
+        return None
+    return scan_regions(scan.xyz, np.asarray(scan.meta["viewpoints"]), cfg.explore.coverage)
+
+
+def scene_tiles(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None, ranker=None,
+                regions=None) -> list | None:
+    """The coverage phase's tiles of ``scan`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`;
+    ``regions``: its :func:`scene_regions`, computed here when None), or None when the coverage phase
+    is off. With a ``verifier`` (and ``coverage.verifier_prior``) every grasp carries the verifier's
+    score and the tiles follow it; its features go to ``ranker``."""
     from houseditto.pipeline.loop.coverage import coverage_tiles, with_grasp_scores
     from houseditto.pipeline.verifier import verifier_features, verifier_windows
 
@@ -147,7 +159,7 @@ def scene_tiles(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None, rank
     if not cover.enabled:
         return None
     eyes = np.asarray(scan.meta["viewpoints"])
-    tiles = coverage_tiles(scan.xyz, scores, eyes, cover)
+    tiles = coverage_tiles(scan.xyz, scores, eyes, cover, regions)
     if verifier is None or not cover.verifier_prior or not tiles:
         return tiles
     grasps = [g for t in tiles for g in t.grasps]

@@ -8,6 +8,7 @@ from houseditto.conventions import PULL_M
 from houseditto.pipeline.hotspots import NMSConfig
 from houseditto.pipeline.loop.adaptation import AdaptConfig
 from houseditto.pipeline.loop.coverage import CoverageConfig
+from houseditto.pipeline.loop.regions import RegionConfig
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,9 @@ class ExploreConfig:
     """Facing the same way: normals within this angle (degrees)."""
     spread_cell_m: float = 1.0
     """Floor cell size of the spread order (0: best score first over the whole scene)."""
+    static_regions: RegionConfig = field(default_factory=RegionConfig)
+    """Planar regions where pulling moved nothing: their other candidates are skipped
+    (:mod:`~houseditto.pipeline.loop.regions`)."""
     coverage: CoverageConfig = field(default_factory=CoverageConfig)
     """After the hotspots: the planar regions no hotspot reached (:mod:`~houseditto.pipeline.loop.coverage`)."""
     adapt: AdaptConfig = field(default_factory=AdaptConfig)

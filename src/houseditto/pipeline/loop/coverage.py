@@ -21,6 +21,7 @@ its way, is skipped. The phase ends when every tile is tried, after ``max_tries`
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -127,14 +128,43 @@ def _in_plane_axes(normal: np.ndarray, cfg: CoverageConfig) -> tuple[np.ndarray,
     return across, np.cross(normal, across)
 
 
-def region_tiles(xyz: np.ndarray, normals: np.ndarray, scores: np.ndarray, cfg: CoverageConfig,
-                 curvature: np.ndarray | None = None) -> list[Tile]:
-    """The tiles of every front-sized planar region (module docstring), best map score first."""
-    labels = planar_regions(xyz, normals, cfg, curvature)
+@dataclass(frozen=True)
+class PlanarRegions:
+    """The scan thinned to ``voxel_m`` and cut into planar regions: ``xyz`` (V, 3) m, unit ``normals``
+    (V, 3) turned towards the eyes, and each voxel's region ``labels`` (V,) (:func:`planar_regions`)."""
+
+    xyz: np.ndarray
+    normals: np.ndarray
+    labels: np.ndarray
+
+    @cached_property
+    def sizes(self) -> np.ndarray:
+        """(regions,) voxels per region label."""
+        return np.bincount(self.labels)
+
+
+def scan_regions(scan_xyz: np.ndarray, eyes: np.ndarray, cfg: CoverageConfig) -> PlanarRegions | None:
+    """The planar regions of a scan (N, 3) m seen from ``eyes`` (V, 3); None when it thins to fewer
+    voxels than a normal fit needs."""
+    from houseditto.geometry import estimate_normals
+    from houseditto.sim.camera import voxel_downsample
+    from houseditto.types import PointCloud
+
+    vox = voxel_downsample(PointCloud(scan_xyz, np.zeros_like(scan_xyz)), cfg.voxel_m).xyz.astype(np.float64)
+    if len(vox) < cfg.normal_neighbours:
+        return None
+    normals, curvature = estimate_normals(vox, eyes, k=cfg.normal_neighbours, with_curvature=True)
+    return PlanarRegions(vox, normals, planar_regions(vox, normals, cfg, curvature))
+
+
+def region_tiles(regions: PlanarRegions, scores: np.ndarray, cfg: CoverageConfig) -> list[Tile]:
+    """The tiles of every front-sized planar region (module docstring), best map score first;
+    ``scores`` (V,) the map's on the regions' voxels."""
+    xyz, normals, labels = regions.xyz, regions.normals, regions.labels
     floor = xyz[:, 2].min() + cfg.floor_m
     cell_area = cfg.voxel_m ** 2
     tiles = []
-    for lab in np.flatnonzero(np.bincount(labels) * cell_area >= cfg.min_area_m2):
+    for lab in np.flatnonzero(regions.sizes * cell_area >= cfg.min_area_m2):
         idx = np.flatnonzero(labels == lab)
         n = normals[idx].mean(axis=0)
         n /= max(np.linalg.norm(n), 1e-9)
@@ -192,18 +222,15 @@ def _tile(xyz, normals, scores, idx, across, up, cfg: CoverageConfig) -> Tile:
     return Tile(grasps, centre.astype(np.float64), float(scores[idx].max()))
 
 
-def coverage_tiles(scan_xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, cfg: CoverageConfig) -> list[Tile]:
+def coverage_tiles(scan_xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, cfg: CoverageConfig,
+                   regions: PlanarRegions | None = None) -> list[Tile]:
     """Tiles of a scan (N, 3) m with its affordance ``scores`` (N,), seen from ``eyes`` (V, 3); the
-    grasps' ``index`` refers to the thinned scan, their ``score`` is the map's there."""
+    grasps' ``index`` refers to the thinned scan, their ``score`` is the map's there. ``regions``: the
+    scan's :func:`scan_regions` when already computed."""
     from scipy.spatial import cKDTree
 
-    from houseditto.geometry import estimate_normals
-    from houseditto.sim.camera import voxel_downsample
-    from houseditto.types import PointCloud
-
-    vox = voxel_downsample(PointCloud(scan_xyz, np.zeros_like(scan_xyz)), cfg.voxel_m).xyz.astype(np.float64)
-    if len(vox) < cfg.normal_neighbours:
+    regions = regions if regions is not None else scan_regions(scan_xyz, eyes, cfg)
+    if regions is None:
         return []
-    normals, curvature = estimate_normals(vox, eyes, k=cfg.normal_neighbours, with_curvature=True)
-    vox_scores = np.asarray(scores, np.float64)[cKDTree(scan_xyz).query(vox)[1]]
-    return region_tiles(vox, normals, vox_scores, cfg, curvature)
+    vox_scores = np.asarray(scores, np.float64)[cKDTree(scan_xyz).query(regions.xyz)[1]]
+    return region_tiles(regions, vox_scores, cfg)

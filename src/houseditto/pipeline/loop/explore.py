@@ -8,7 +8,9 @@ filed as new or merged into the one it is. The scene is reset to its scanned sta
 hotspot. The hotspot phase ends when the queue is empty, when its deferred hotspots (near a failure)
 are reached past ``max_deferred_tries``, or after ``patience`` tries in a row found no new part; then
 the coverage phase (:mod:`~houseditto.pipeline.loop.coverage`) tries the planar regions no part covers
-yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent.
+yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent. In both
+phases a candidate on a planar region where pulling moved nothing, and nothing else, is skipped
+(:mod:`~houseditto.pipeline.loop.regions`).
 ``max_hotspots_tried`` bounds the tries of both phases. The log says why each phase ended. With a
 ``ranker`` (:mod:`~houseditto.pipeline.loop.adaptation`) every outcome re-ranks the untried hotspots
 and the order of the tiles: the scene's own outcomes are labels.
@@ -24,10 +26,11 @@ import numpy as np
 from houseditto.pipeline.hotspots import Hotspot
 from houseditto.pipeline.loop.adaptation import OutcomeRanker
 from houseditto.pipeline.loop.config import ExploreConfig
-from houseditto.pipeline.loop.coverage import Tile
+from houseditto.pipeline.loop.coverage import PlanarRegions, Tile
 from houseditto.pipeline.loop.partbook import PartBook
 from houseditto.pipeline.loop.queue import HotspotQueue
 from houseditto.pipeline.loop.refine import refine
+from houseditto.pipeline.loop.regions import RegionMemory
 from houseditto.pipeline.loop.rounds import estimate_round, part_from_rounds
 from houseditto.pipeline.loop.trial import TrialStatus, try_hotspot
 from houseditto.pipeline.scene_model import DiscoveredPart
@@ -56,6 +59,10 @@ class ExploreLog:
     tried: int = 0
     succeeded: int = 0
     skipped_on_part: int = 0
+    skipped_static_region: int = 0
+    """Candidates (hotspots and coverage grasps) skipped on a planar region found static."""
+    static_regions: int = 0
+    """Planar regions found static by the end."""
     deferred: int = 0
     no_room: int = 0
     merged: int = 0
@@ -83,6 +90,7 @@ class ExploreLog:
     def to_dict(self) -> dict:
         return {"hotspots_tried": self.tried, "hotspots_succeeded": self.succeeded,
                 "interaction_precision": self.precision, "skipped_on_found_part": self.skipped_on_part,
+                "skipped_static_region": self.skipped_static_region, "static_regions": self.static_regions,
                 "deferred_near_failure": self.deferred, "no_room": self.no_room,
                 "merged_into_found_part": self.merged, "pulls": self.pulls,
                 "new_part_at_try": self.new_part_at, "deferred_tried_at_try": self.deferred_tried_at,
@@ -102,37 +110,43 @@ def _stop(log: ExploreLog, cfg: ExploreConfig) -> StopReason | None:
 
 
 def explore_part(robot: Robot, estimator, h: Hotspot, cfg: ExploreConfig, part_id: int,
-                 log: ExploreLog) -> DiscoveredPart | None:
-    """Try ``h``; on success the part it moved, estimated and refined (counts go to ``log``)."""
+                 log: ExploreLog) -> tuple[DiscoveredPart | None, TrialStatus]:
+    """Try ``h``: on success the part it moved, estimated and refined, else None; and the try's
+    status (counts go to ``log``)."""
     outcome = try_hotspot(robot, h, cfg)
     log.pulls += outcome.pulls
     log.no_room += outcome.status == TrialStatus.NO_ROOM
     if outcome.status != TrialStatus.MOVED:
-        return None
+        return None, outcome.status
     log.succeeded += 1
     at = outcome.hotspot
     first = estimate_round(estimator, outcome.interaction, at.point, at.normal, outcome.direction)
     rounds, at_limit = refine(robot, estimator, first, at.normal, cfg)
-    return part_from_rounds(rounds, part_id, cfg, at_limit)
+    return part_from_rounds(rounds, part_id, cfg, at_limit), outcome.status
 
 
 def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: ExploreConfig, progress: bool = False,
-                     tiles: list[Tile] | None = None, ranker: OutcomeRanker | None = None
-                     ) -> tuple[list[DiscoveredPart], ExploreLog]:
+                     tiles: list[Tile] | None = None, ranker: OutcomeRanker | None = None,
+                     regions: PlanarRegions | None = None) -> tuple[list[DiscoveredPart], ExploreLog]:
     """Run the interaction loop (module docstring) over ``hotspots`` (best first), then over the
     coverage ``tiles`` (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`; None: no coverage
-    phase); ``ranker``: the test-time re-ranking (None: the given orders)."""
+    phase); ``ranker``: the test-time re-ranking (None: the given orders); ``regions``: the scan's
+    planar regions (:func:`~houseditto.pipeline.loop.coverage.scan_regions`; None: no region is
+    ever found static)."""
     from tqdm import tqdm
 
     queue, book, log = HotspotQueue(hotspots, cfg), PartBook(cfg), ExploreLog()
+    static = RegionMemory(regions, cfg.static_regions)
     ranker = ranker or OutcomeRanker(None)
     bar = tqdm(total=len(hotspots), desc="interact", unit="hotspot", disable=not progress)
 
     def attempt(h: Hotspot) -> bool:
         """Try ``h`` and file what it moved; whether it found a new part."""
         log.tried += 1
-        part = explore_part(robot, estimator, h, cfg, len(book.parts), log)
+        part, status = explore_part(robot, estimator, h, cfg, len(book.parts), log)
         new = part is not None and book.add(part)
+        if status != TrialStatus.NO_ROOM:
+            static.record(h, part is not None)
         ranker.observe(h, part is not None)
         queue.rerank(ranker)
         if part is None:
@@ -157,6 +171,9 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
         if book.covers(h.point):
             log.skipped_on_part += 1
             continue
+        if static.spent(h):
+            log.skipped_static_region += 1
+            continue
         attempt(h)
         if queue.handed_deferred:
             log.deferred_tried_at.append(log.tried)
@@ -164,18 +181,20 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
     log.stop_reason = log.hotspots_end
     if log.hotspots_end != StopReason.BUDGET and tiles is not None and cfg.coverage.enabled:
         log.coverage_tiles = len(tiles)
-        log.stop_reason = _cover(tiles, book, queue, log, cfg, attempt, ranker, progress)
+        log.stop_reason = _cover(tiles, book, queue, static, log, cfg, attempt, ranker, progress)
     log.deferred = queue.deferred
+    log.static_regions = static.spent_regions
     parts, merges = book.consolidated()
     log.merged += merges
     return parts, log
 
 
-def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreLog, cfg: ExploreConfig,
-           attempt, ranker: OutcomeRanker, progress: bool) -> StopReason:
-    """The coverage phase, in passes: every tile gets its next grasp that no found part covers (its
-    best first), up to ``tries_per_tile`` grasps each; within a pass the tiles go in the ranker's
-    order of their next grasps (their own scores until it is active)."""
+def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: RegionMemory, log: ExploreLog,
+           cfg: ExploreConfig, attempt, ranker: OutcomeRanker, progress: bool) -> StopReason:
+    """The coverage phase, in passes: every tile gets its next grasp that no found part covers and
+    that is not on a region found static (its best first), up to ``tries_per_tile`` grasps each;
+    within a pass the tiles go in the ranker's order of their next grasps (their own scores until it
+    is active)."""
     from tqdm import tqdm
 
     cover = cfg.coverage
@@ -188,6 +207,9 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, log: ExploreL
             for g in tiles[k].grasps[given[k]:]:
                 given[k] += 1
                 if book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m):
+                    continue
+                if static.spent(g):
+                    log.skipped_static_region += 1
                     continue
                 if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
                     return StopReason.BUDGET
