@@ -49,9 +49,9 @@ def _variants() -> dict[str, SystemConfig]:
         "skip-near-2cm": replace(base, explore=replace(ex, skip_near_part_m=0.02)),
         "no-deferred": replace(base, explore=replace(ex, max_deferred_tries=0)),
         "no-static-regions": replace(base, explore=replace(ex, static_regions=replace(ex.static_regions,
-                                                                                      fail_limit=0))),
-        "static-regions-2": replace(base, explore=replace(ex, static_regions=replace(ex.static_regions,
-                                                                                     fail_limit=2))),
+                                                                                      enabled=False))),
+        "static-regions-hard": replace(base, explore=replace(ex, static_regions=replace(ex.static_regions,
+                                                                                        failure_rate=0.0))),
         "observe-240x180": replace(base, observe=replace(base.observe, width=240, height=180)),
         "coverage-no-stop": replace(base, explore=replace(ex, coverage=replace(
             ex.coverage, min_score=0.0, patience=0))),

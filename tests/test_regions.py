@@ -42,30 +42,36 @@ def test_the_wall_and_the_door_front_are_regions_of_their_own(regions):
     assert memory.region_of(_hotspot(1.2, 0.6, x=1.0)) == -1
 
 
-def test_a_failure_spends_its_region_unless_a_pull_there_moved_a_part(regions):
-    memory = RegionMemory(regions)
+def test_a_failure_discounts_its_region_unless_a_pull_there_moved_a_part(regions):
+    memory = RegionMemory(regions)  # a try on a part's plane fails one time in ten
+    doubted, sure = _hotspot(1.2, 1.0, 0.3, x=0.0), _hotspot(1.2, 1.0, 0.9, x=0.0)
     memory.record(_hotspot(-0.4, 0.6, x=0.0), moved=False)
-    assert memory.spent(_hotspot(1.2, 1.0, x=0.0)) and not memory.spent(_hotspot(0.3, 0.5))
+    assert memory.discounted(doubted, 0.3) == pytest.approx(0.03 / 0.73)  # Bayes: 0.3·0.1 / (0.3·0.1 + 0.7)
+    assert memory.spent(doubted) and not memory.spent(sure)  # 0.9 → 0.47
+    memory.record(_hotspot(1.2, 0.6, x=0.0), moved=False)
+    assert memory.spent(sure)  # two failures: 0.9 → 0.083
+    assert not memory.spent(_hotspot(0.3, 0.5, 0.3)) and memory.discounted(_hotspot(0.3, 0.5), 0.3) == 0.3
     memory.record(_hotspot(0.3, 0.5), moved=True)
     memory.record(_hotspot(0.05, 0.5), moved=False)  # beside the hinge: nothing moved, but the door did
-    assert not memory.spent(_hotspot(0.2, 0.7)) and memory.spent_regions == 1
-    twice = RegionMemory(regions, RegionConfig(fail_limit=2))
-    twice.record(_hotspot(-0.4, 0.6, x=0.0), moved=False)
-    assert not twice.spent(_hotspot(1.2, 1.0, x=0.0))
-    twice.record(_hotspot(1.2, 0.6, x=0.0), moved=False)
-    assert twice.spent(_hotspot(1.2, 1.0, x=0.0))
-    assert not RegionMemory(None).spent(_hotspot(1.2, 1.0, x=0.0))
+    assert not memory.spent(_hotspot(0.2, 0.7, 0.01)) and memory.static_regions == 1
+    hard = RegionMemory(regions, RegionConfig(failure_rate=0.0))  # one failure and the plane is static
+    hard.record(_hotspot(-0.4, 0.6, x=0.0), moved=False)
+    assert hard.spent(_hotspot(1.2, 1.0, 0.99, x=0.0))
+    assert not RegionMemory(None).spent(doubted)
+    off = RegionMemory(regions, RegionConfig(enabled=False))
+    off.record(_hotspot(-0.4, 0.6, x=0.0), moved=False)
+    assert not off.spent(doubted)
 
 
 def test_the_loop_skips_the_rest_of_a_static_wall_and_reaches_the_door(regions):
-    # no room below 0.1 m (says nothing of the wall), then three wall hotspots, the door last
-    hotspots = [_hotspot(-0.4, 0.05, 1.0, x=0.0), _hotspot(-0.4, 0.6, 0.9, x=0.0), _hotspot(1.2, 0.6, 0.8, x=0.0),
-                _hotspot(1.2, 1.0, 0.7, x=0.0), _hotspot(0.3, 0.5, 0.6)]
+    # no room below 0.1 m (says nothing of the wall), then three doubtful wall hotspots, the door last
+    hotspots = [_hotspot(-0.4, 0.05, 0.5, x=0.0), _hotspot(-0.4, 0.6, 0.4, x=0.0), _hotspot(1.2, 0.6, 0.35, x=0.0),
+                _hotspot(1.2, 1.0, 0.3, x=0.0), _hotspot(0.25, 0.5, 0.2)]
     parts, log = explore_hotspots(ScriptedRobot(), hotspots, GeometricEstimator(), CFG, regions=regions)
     assert len(parts) == 1 and log.tried == 3 and log.new_part_at == [3]
     assert log.skipped_static_region == 2 and log.static_regions == 1 and log.no_room == 1
     assert log.stop_reason == StopReason.EXHAUSTED
-    off = replace(CFG, static_regions=RegionConfig(fail_limit=0))
+    off = replace(CFG, static_regions=RegionConfig(enabled=False))
     parts, log = explore_hotspots(ScriptedRobot(), hotspots, GeometricEstimator(), off, regions=regions)
     assert len(parts) == 1 and log.tried == 5 and log.skipped_static_region == 0
 
@@ -78,6 +84,7 @@ def test_the_coverage_phase_skips_the_tiles_of_a_static_wall(regions):
 
     tiles = [tile(_hotspot(y, z, 0.5, x=0.0)) for y, z in [(-0.4, 0.6), (1.2, 0.6), (1.2, 1.0)]]
     tiles.append(tile(_hotspot(0.3, 0.5, 0.4)))
+    # after the first wall tile failed, the other two (0.5 → 0.1) sink below the door tile and are skipped
     parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(), CFG, tiles=tiles, regions=regions)
     assert len(parts) == 1 and log.coverage_tried == 2 and log.coverage_new_part_at == [2]
     assert log.skipped_static_region == 2 and log.stop_reason == StopReason.COVERED

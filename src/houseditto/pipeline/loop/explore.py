@@ -9,8 +9,8 @@ hotspot. The hotspot phase ends when the queue is empty, when its deferred hotsp
 are reached past ``max_deferred_tries``, or after ``patience`` tries in a row found no new part; then
 the coverage phase (:mod:`~houseditto.pipeline.loop.coverage`) tries the planar regions no part covers
 yet, a few grasps each, until every region is tried or ``coverage.max_tries`` is spent. In both
-phases a candidate on a planar region where pulling moved nothing, and nothing else, is skipped
-(:mod:`~houseditto.pipeline.loop.regions`).
+phases a candidate on a planar region where pulling moved nothing (and nothing else) is discounted,
+and skipped unless the verifier is sure of it (:mod:`~houseditto.pipeline.loop.regions`).
 ``max_hotspots_tried`` bounds the tries of both phases. The log says why each phase ended. With a
 ``ranker`` (:mod:`~houseditto.pipeline.loop.adaptation`) every outcome re-ranks the untried hotspots
 and the order of the tiles: the scene's own outcomes are labels.
@@ -62,7 +62,7 @@ class ExploreLog:
     skipped_static_region: int = 0
     """Candidates (hotspots and coverage grasps) skipped on a planar region found static."""
     static_regions: int = 0
-    """Planar regions found static by the end."""
+    """Planar regions where tries moved nothing and none moved a part, by the end."""
     deferred: int = 0
     no_room: int = 0
     merged: int = 0
@@ -183,7 +183,7 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
         log.coverage_tiles = len(tiles)
         log.stop_reason = _cover(tiles, book, queue, static, log, cfg, attempt, ranker, progress)
     log.deferred = queue.deferred
-    log.static_regions = static.spent_regions
+    log.static_regions = static.static_regions
     parts, merges = book.consolidated()
     log.merged += merges
     return parts, log
@@ -192,9 +192,9 @@ def explore_hotspots(robot: Robot, hotspots: list[Hotspot], estimator, cfg: Expl
 def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: RegionMemory, log: ExploreLog,
            cfg: ExploreConfig, attempt, ranker: OutcomeRanker, progress: bool) -> StopReason:
     """The coverage phase, in passes: every tile gets its next grasp that no found part covers and
-    that is not on a region found static (its best first), up to ``tries_per_tile`` grasps each;
-    within a pass the tiles go in the ranker's order of their next grasps (their own scores until it
-    is active)."""
+    that ``static`` does not skip (its best first), up to ``tries_per_tile`` grasps each; within a
+    pass the tiles go in the order of their next grasps' scores (the ranker's, discounted by
+    ``static``; their own until the ranker is active)."""
     from tqdm import tqdm
 
     cover = cfg.coverage
@@ -202,15 +202,18 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
     for _ in tqdm(range(cover.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
         todo = [k for k in range(len(tiles)) if given[k] < len(tiles[k].grasps)]
         while todo:
-            nxt = ranker.scores([tiles[k].grasps[given[k]] for k in todo])
+            heads = [tiles[k].grasps[given[k]] for k in todo]
+            nxt = [static.discounted(g, s) for g, s in zip(heads, ranker.scores(heads))]
             k = todo.pop(int(np.argmax(nxt)))
             for g in tiles[k].grasps[given[k]:]:
                 given[k] += 1
                 if book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m):
                     continue
-                if static.spent(g):
+                score = float(ranker.scores([g])[0])
+                if static.spent(g, score):
                     log.skipped_static_region += 1
                     continue
+                score = static.discounted(g, score)
                 if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
                     return StopReason.BUDGET
                 if log.coverage_tried >= cover.max_tries:
@@ -218,7 +221,6 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
                 last = log.coverage_new_part_at[-1] if log.coverage_new_part_at else 0
                 if cover.patience and log.coverage_tried - last >= cover.patience:
                     return StopReason.COVERAGE_PATIENCE
-                score = float(ranker.scores([g])[0])
                 if tiles[k].calibrated and score < cover.min_score:
                     return StopReason.COVERAGE_SCORE
                 log.coverage_tried += 1

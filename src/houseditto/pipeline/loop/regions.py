@@ -5,10 +5,17 @@ candidates (a hotspot per NMS radius, several coverage tiles of four grasps each
 source four in five tries were spent on such surfaces. Every candidate is placed on the planar region
 (:func:`~houseditto.pipeline.loop.coverage.scan_regions`) of its nearest voxel — within ``snap_m``,
 the voxel's normal facing the candidate's way within ``snap_deg``, the region at least
-``min_voxels`` large; else on none. A region is *spent* once ``fail_limit`` tries on it moved nothing
-while none on it moved a part: its remaining candidates are skipped, in both phases. A region where
-some try moved a part is never spent (a row of coplanar fronts is one region), and a try that could
-not grasp (no room for the gripper) says nothing about the surface.
+``min_voxels`` large; else on none. Each try on a region that moved nothing, while none there moved
+a part, is evidence that the plane is static: a candidate's score ``s`` (the verifier's probability
+that pulling there moves a part) becomes, after ``k`` such failures on its region,
+
+    s' = s · r^k / (s · r^k + 1 − s),     r = ``failure_rate``
+
+(Bayes' rule, ``r`` the chance that a try on a movable part's plane fails), and a candidate whose
+``s'`` is below ``min_score`` is skipped, in both phases: after one failure, a candidate the verifier
+is sure of (0.9) is still tried, one it doubts (0.3) is not. A region where some try moved a part is
+never discounted (a row of coplanar fronts is one region), and a try that could not grasp (no room
+for the gripper) says nothing about the surface.
 """
 
 from __future__ import annotations
@@ -26,9 +33,13 @@ from houseditto.pipeline.loop.coverage import PlanarRegions
 class RegionConfig:
     """When a planar region counts as static (metres, degrees, counts)."""
 
-    fail_limit: int = 1
-    """Tries on a region that moved nothing, none having moved a part there, after which its other
-    candidates are skipped (0: never)."""
+    enabled: bool = True
+    """Discount (and skip) the candidates of planes where pulling moved nothing."""
+    failure_rate: float = 0.1
+    """The chance that a try on a movable part's plane moves nothing (a pull beside the hinge, a
+    blocked direction): on the validation source about one try in ten on a part that was found failed."""
+    min_score: float = 0.1
+    """A candidate whose discounted score is below this is skipped (the coverage phase's stop score)."""
     snap_m: float = 0.03
     """A candidate lies on the region of the nearest voxel within this distance (m; the voxels are
     the coverage phase's 2.5 cm) ..."""
@@ -40,14 +51,14 @@ class RegionConfig:
 
 
 class RegionMemory:
-    """Which planar regions of ``regions`` the loop's tries found static (module docstring); without
-    regions, or with ``fail_limit`` 0, no region is ever spent."""
+    """What the loop's tries say of the planar regions of ``regions`` (module docstring); without
+    regions, or not ``enabled``, no candidate is ever discounted."""
 
     def __init__(self, regions: PlanarRegions | None, cfg: RegionConfig = RegionConfig()):
         from scipy.spatial import cKDTree
 
         self.cfg = cfg
-        self.regions = regions if cfg.fail_limit > 0 else None
+        self.regions = regions if cfg.enabled else None
         self.tree = cKDTree(self.regions.xyz) if self.regions is not None and len(self.regions.xyz) else None
         self.failures: Counter = Counter()
         self.moved: Counter = Counter()
@@ -64,10 +75,23 @@ class RegionMemory:
             return -1
         return label
 
-    def spent(self, h: Hotspot) -> bool:
-        """Whether ``h`` lies on a region the loop found static."""
+    def failures_under(self, h: Hotspot) -> int:
+        """Tries that moved nothing on ``h``'s region, none there having moved a part (0 off every region)."""
         label = self.region_of(h)
-        return label >= 0 and not self.moved[label] and self.failures[label] >= self.cfg.fail_limit
+        return 0 if label < 0 or self.moved[label] else self.failures[label]
+
+    def discounted(self, h: Hotspot, score: float) -> float:
+        """``score`` of ``h`` discounted by the failures on its region (module docstring)."""
+        k = self.failures_under(h)
+        if not k:
+            return float(score)
+        kept = float(score) * self.cfg.failure_rate ** k
+        return kept / max(kept + 1.0 - float(score), 1e-12)
+
+    def spent(self, h: Hotspot, score: float | None = None) -> bool:
+        """Whether ``h`` (its ``score``; default its own) is skipped: discounted below ``min_score``."""
+        k = self.failures_under(h)
+        return k > 0 and self.discounted(h, h.score if score is None else score) < self.cfg.min_score
 
     def record(self, h: Hotspot, moved: bool) -> None:
         """Record a try at ``h`` that grasped: whether its pulls moved a part."""
@@ -76,6 +100,6 @@ class RegionMemory:
             (self.moved if moved else self.failures)[label] += 1
 
     @property
-    def spent_regions(self) -> int:
-        """Regions found static so far."""
-        return sum(1 for r, n in self.failures.items() if n >= self.cfg.fail_limit and not self.moved[r])
+    def static_regions(self) -> int:
+        """Regions where tries moved nothing and none moved a part."""
+        return sum(1 for r, n in self.failures.items() if n and not self.moved[r])
