@@ -186,10 +186,17 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--conditions", default=",".join(CONDITIONS),
+                    help="comma-separated conditions to run (default: all; the noiseless one is always run)")
     ap.add_argument("--noiseless-records", action="append", default=[],
                     help="a folder of generalisation.py default-variant records to take the noiseless runs from")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    conditions = ["none", *(c.strip() for c in args.conditions.split(",") if c.strip() and c.strip() != "none")]
+    unknown = [c for c in conditions if c not in CONDITIONS]
+    if unknown:
+        print(f"unknown condition {unknown[0]!r}; choose from {', '.join(CONDITIONS)}", file=sys.stderr)
+        return 2
     if not args.report_only:
         found = {d: [p.parent for p in sorted(Path(d).glob("*/scene.json"))] for d in args.scenes_dir}
         found |= {s: [Path(s)] if (Path(s) / "scene.json").is_file() else [] for s in args.scene}
@@ -200,8 +207,8 @@ def main(argv=None) -> int:
         scenes = [s for sc in found.values() for s in sc]
         # scene-major: a run stopped part-way leaves whole scenes done under every condition (equal N)
         jobs = [(c, str(s), str(out / "scenes" / _slug(c) / f"{s.parent.name}__{s.name}.json"))
-                for s in scenes for c in CONDITIONS]
-        digests = {c: digest(c) for c in CONDITIONS}  # once per condition: each hashes the weight files
+                for s in scenes for c in conditions]
+        digests = {c: digest(c) for c in conditions}  # once per condition: each hashes the weight files
         jobs = [j for j in jobs if not (Path(j[2]).exists()
                                         and json.loads(Path(j[2]).read_text()).get("digest") == digests[j[0]])]
         jobs = reuse_noiseless(jobs, args.noiseless_records, digests["none"])
