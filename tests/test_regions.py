@@ -88,3 +88,18 @@ def test_the_coverage_phase_skips_the_tiles_of_a_static_wall(regions):
     parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(), CFG, tiles=tiles, regions=regions)
     assert len(parts) == 1 and log.coverage_tried == 2 and log.coverage_new_part_at == [2]
     assert log.skipped_static_region == 2 and log.stop_reason == StopReason.COVERED
+
+
+def test_the_scene_regions_are_computed_for_the_memory_when_the_coverage_phase_is_off():
+    from types import SimpleNamespace
+
+    from houseditto.pipeline.system import SystemConfig, scene_regions
+
+    plane = _plane_x(0.0, (0.0, 1.0), (0.0, 1.0))
+    scan = SimpleNamespace(xyz=plane, meta={"viewpoints": [[2.0, 0.5, 0.5]]})
+    base = SystemConfig()
+    no_coverage = replace(base, explore=replace(base.explore, coverage=replace(base.explore.coverage, enabled=False)))
+    regions = scene_regions(scan, no_coverage)
+    assert regions is not None and len(np.unique(regions.labels[regions.sizes[regions.labels] >= 12])) == 1
+    neither = replace(no_coverage, explore=replace(no_coverage.explore, static_regions=RegionConfig(enabled=False)))
+    assert scene_regions(scan, neither) is None

@@ -141,7 +141,7 @@ def scene_regions(scan, cfg: SystemConfig):
     the coverage phase tiles and the loop's static-region memory uses; None when neither is on."""
     from houseditto.pipeline.loop.coverage import scan_regions
 
-    if not cfg.explore.coverage.enabled and not cfg.explore.static_regions.fail_limit:
+    if not cfg.explore.coverage.enabled and not cfg.explore.static_regions.enabled:
         return None
     return scan_regions(scan.xyz, np.asarray(scan.meta["viewpoints"]), cfg.explore.coverage)
 

@@ -105,8 +105,8 @@ class ExploreConfig:
     spread_cell_m: float = 1.0
     """Floor cell size of the spread order (0: best score first over the whole scene)."""
     static_regions: RegionConfig = field(default_factory=RegionConfig)
-    """Planar regions where pulling moved nothing: their other candidates are skipped
-    (:mod:`~houseditto.pipeline.loop.regions`)."""
+    """Planar regions where pulling moved nothing: their other candidates' scores are discounted
+    (Bayes' rule) and those below ``min_score`` skipped (:mod:`~houseditto.pipeline.loop.regions`)."""
     coverage: CoverageConfig = field(default_factory=CoverageConfig)
     """After the hotspots: the planar regions no hotspot reached (:mod:`~houseditto.pipeline.loop.coverage`)."""
     adapt: AdaptConfig = field(default_factory=AdaptConfig)

@@ -12,10 +12,11 @@ edge; a tile may hold a door and the drawer above it). With a verifier, every gr
 (``verifier_prior``: its second look generalises to unseen scenes better than the map's) and a tile's
 grasps go best first. Tiles are tried in passes, best score first (fronts before upward-facing tops on
 a tie; the test-time re-ranking reorders them as outcomes come): every tile's first grasp, then every
-tile's next, up to ``tries_per_tile`` each; a grasp on a found part, or close to a failed try facing
-its way, is skipped. The phase ends when every tile is tried, after ``max_tries``, after
-``patience`` tries in a row found no new part, or when the next grasp's verifier score falls below
-``min_score``.
+tile's next, up to ``tries_per_tile`` each; a grasp on a found part or close to a failed try facing
+its way is skipped, and one on a plane where tries moved nothing is discounted, and skipped unless
+the verifier is sure of it (:mod:`~houseditto.pipeline.loop.regions`). The phase ends when every
+tile is tried, after ``max_tries``, after ``patience`` tries in a row found no new part, or when the
+next grasp's (discounted) score falls below ``min_score``.
 """
 
 from __future__ import annotations
