@@ -74,7 +74,9 @@ VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
 ``no-coverage``: without the coverage phase; ``skip-near-2cm``: a grasp is skipped within 2 cm
 of a found part's segment, not 4 cm; ``no-deferred``: no hotspot deferred near a failure is tried
-(the hotspot phase ends with the fresh ones); ``observe-240x180``: the close look's
+(the hotspot phase ends with the fresh ones); ``no-static-regions``: without the static-plane
+memory (the release's loop); ``static-regions-hard``: one failure rules a plane out (``failure_rate``
+0: every other candidate on it skipped, however sure the verifier); ``observe-240x180``: the close look's
 three renders at 240 × 180, not 320 × 240 (cheaper renders and fusion, sparser clouds);
 ``coverage-no-stop``: the coverage phase without its stop rule (to ``max_tries``: the records
 :mod:`benchmarks.stop_rules` replays); ``coverage-map-order``: the same with the tiles in the map's
