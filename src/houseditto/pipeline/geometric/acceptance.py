@@ -8,7 +8,8 @@ replaces the network's joint when it is :func:`~houseditto.pipeline.geometric.fi
 motion's whole-part segmentation replacing the masks. A fit that fails acceptance, but not by much
 (inlier ratio at least ``fallback_inlier_fraction`` of ``min_inliers``), still replaces the network's
 joint when it explains more of the scene than the network's motion does (by > ``score_tie``; source
-:attr:`JointSource.UNACCEPTED_FIT`, which refinement and merging do not count as accepted).
+:attr:`JointSource.UNACCEPTED_FIT`, which refinement and merging do not count as accepted). Either
+way the joint is then held to the gripper contact's motion (:mod:`~houseditto.pipeline.geometric.contact`).
 :func:`geometric_only` is the change-detection fit alone: the classical baseline.
 """
 
@@ -20,6 +21,7 @@ import numpy as np
 
 from houseditto.conventions import PRISMATIC, unit
 from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
+from houseditto.pipeline.geometric.contact import held_by_contact
 from houseditto.pipeline.geometric.evidence import changed_points
 from houseditto.pipeline.geometric.fit import acceptable, explained_fraction, fit_moving_part
 from houseditto.types import JointEstimate, JointSource
@@ -77,6 +79,8 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
             return replace(est, fit_rmse_m=fit.rmse_m, fit_inlier_ratio=fit.inlier_ratio)
         source = JointSource.UNACCEPTED_FIT  # a poor fit that still explains the scene better than the network's motion
     screw = _screw(fit, b, mob_b, c0, cfg)
+    if cfg.contact_tolerance_m is not None:
+        screw = held_by_contact(screw, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m)
     return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
                    mobile_before=mob_b, mobile_after=mob_a, source=source, fit_rmse_m=fit.rmse_m,
                    fit_inlier_ratio=fit.inlier_ratio)

@@ -29,6 +29,13 @@ class GeometryConfig:
     """An unaccepted fit may still replace the network's joint (as ``JointSource.UNACCEPTED_FIT``)
     only when its inlier ratio is at least this fraction of ``min_inliers``: failing by a little,
     not by far."""
+    contact_min_chord_m: float = 0.03
+    """The gripper contact's displacement (the chord) constrains the fitted joint
+    (:mod:`~houseditto.pipeline.geometric.contact`) when at least this long (m) ..."""
+    contact_tolerance_m: float | None = 0.005
+    """... and a fitted joint is moved onto that constraint when the chord breaks it by more than this
+    (m: a hinge's contact moving along its axis, a slide's moving across it; a real arm knows where its
+    hand is to a few mm). None: the contact is not used after the fit."""
     revolute_min_deg: float = 2.0
     """Rotation (deg) below which a fitted motion is a translation (prismatic) and is refined as one:
     GEOMETRY_NOTES measured this threshold typing 25 of 25 joints."""

@@ -63,17 +63,21 @@ class RegionMemory:
         self.failures: Counter = Counter()
         self.moved: Counter = Counter()
         self._cos = np.cos(np.deg2rad(cfg.snap_deg))
+        self._labels: dict[bytes, int] = {}
 
     def region_of(self, h: Hotspot) -> int:
-        """The region ``h`` lies on, or −1 (module docstring)."""
+        """The region ``h`` lies on, or −1 (module docstring); looked up once per candidate."""
         if self.tree is None:
             return -1
-        gap, i = self.tree.query(np.asarray(h.point, np.float64))
-        label = int(self.regions.labels[i])
-        if gap > self.cfg.snap_m or float(self.regions.normals[i] @ h.normal) < self._cos \
-                or self.regions.sizes[label] < self.cfg.min_voxels:
-            return -1
-        return label
+        point, normal = np.asarray(h.point, np.float64), np.asarray(h.normal, np.float64)
+        key = point.tobytes() + normal.tobytes()
+        if key not in self._labels:
+            gap, i = self.tree.query(point)
+            label = int(self.regions.labels[i])
+            snapped = gap <= self.cfg.snap_m and float(self.regions.normals[i] @ normal) >= self._cos \
+                and self.regions.sizes[label] >= self.cfg.min_voxels
+            self._labels[key] = label if snapped else -1
+        return self._labels[key]
 
     def failures_under(self, h: Hotspot) -> int:
         """Tries that moved nothing on ``h``'s region, none there having moved a part (0 off every region)."""
