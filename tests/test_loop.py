@@ -158,6 +158,20 @@ def test_two_disagreeing_fits_are_settled_by_the_unaccepted_one_then_by_the_late
     assert np.allclose(consensus_round([right, tilted], np.zeros(3), cfg, [far]).axis, tilted.axis)
 
 
+def test_one_round_with_its_hinge_line_far_off_does_not_move_the_parts_line():
+    """Four rounds agree on a flap's axis; three put its line within 1.5 cm, the fourth 26 cm off (its
+    axis held to the contact, not its line): the part's line stays within 1.5 cm."""
+    from houseditto.pipeline.loop.rounds import consensus_round
+    from houseditto.types import JointEstimate
+
+    mask = np.ones(4, bool)
+    offsets = [0.0, 0.012, -0.015, 0.26]
+    rounds = [JointEstimate("revolute", np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, dz]), 0.4, mask, mask,
+                            "geometry", 1.0) for dz in offsets]
+    joint = consensus_round(rounds, np.zeros(3), ExploreConfig())
+    assert abs(joint.pivot[2]) <= 0.015 and np.allclose(joint.pivot[:2], 0.0)
+
+
 def test_without_an_accepted_fit_a_part_keeps_its_unaccepted_fit_over_a_later_network_guess():
     """A door's first round fits a hinge but just fails acceptance; its second, out of view, leaves the
     joint to the network alone, which is far off: the part keeps the fit's axis. Without any fit the

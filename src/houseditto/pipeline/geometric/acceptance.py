@@ -19,11 +19,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from houseditto.conventions import PRISMATIC, unit
+from houseditto.conventions import PRISMATIC, axis_angle_error, unit
 from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
 from houseditto.pipeline.geometric.contact import held_by_contact
 from houseditto.pipeline.geometric.evidence import changed_points
-from houseditto.pipeline.geometric.fit import acceptable, explained_fraction, fit_moving_part
+from houseditto.pipeline.geometric.fit import acceptable, explained_fraction, fit_moving_part, refit_from
 from houseditto.types import JointEstimate, JointSource
 
 DEFAULTS = GeometryConfig()
@@ -57,6 +57,25 @@ def _screw(fit, b: np.ndarray, mob_b: np.ndarray, c0: np.ndarray, cfg: GeometryC
     return screw_from_motion(fit.rotation, fit.translation, centre, np.deg2rad(cfg.revolute_min_deg))
 
 
+def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes):
+    """The fit and its screw held to the contact (:func:`held_by_contact`); a hinge the contact turned
+    by more than ``contact_refit_deg`` is refit from the held joint (:func:`refit_from`) and held
+    again, when that refit is acceptable. Returns (fit, mobile_before, mobile_after, screw)."""
+    held = held_by_contact(screw, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m)
+    if held.joint_type == PRISMATIC or cfg.contact_refit_deg is None or \
+            axis_angle_error(held.axis, screw.axis) <= np.deg2rad(cfg.contact_refit_deg):
+        return fit, mob_b, mob_a, held
+    from scipy.spatial.transform import Rotation
+
+    r = Rotation.from_rotvec(held.axis * held.state).as_matrix()
+    found = refit_from(b, a, r, held.pivot - r @ held.pivot, c0, c1, cfg, eyes)
+    if found is None or not acceptable(found[0], cfg):
+        return fit, mob_b, mob_a, held
+    refit, mob_b, mob_a = found
+    again = held_by_contact(_screw(refit, b, mob_b, c0, cfg), c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m)
+    return refit, mob_b, mob_a, again
+
+
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
                          contact_after, cfg: GeometryConfig = DEFAULTS, eyes=None) -> JointEstimate:
     """The geometric stage (module docstring) seeded by the network's estimate ``est`` (world frame).
@@ -80,7 +99,7 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
         source = JointSource.UNACCEPTED_FIT  # a poor fit that still explains the scene better than the network's motion
     screw = _screw(fit, b, mob_b, c0, cfg)
     if cfg.contact_tolerance_m is not None:
-        screw = held_by_contact(screw, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m)
+        fit, mob_b, mob_a, screw = _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg, eyes)
     return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
                    mobile_before=mob_b, mobile_after=mob_a, source=source, fit_rmse_m=fit.rmse_m,
                    fit_inlier_ratio=fit.inlier_ratio)
@@ -89,12 +108,13 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
 def geometric_only(xyz_before, xyz_after, contact_before, contact_after,
                    cfg: GeometryConfig = DEFAULTS, eyes=None) -> JointEstimate:
     """The classical baseline, no network: change detection, then
-    :func:`~houseditto.pipeline.geometric.fit.fit_moving_part` on the changed points alone, and the
+    :func:`~houseditto.pipeline.geometric.fit.fit_moving_part` on the changed points alone (without
+    the hinge-at-its-part prior, ``hinge_reach_m``, nor the contact's hold on the joint), and the
     screw of that motion (inputs as :func:`refine_with_geometry`). Without a usable fit: a
     translation along the contact's displacement, confidence 0."""
     b, a, c0, c1 = _clouds(xyz_before, xyz_after, contact_before, contact_after)
     cand_b, cand_a = changed_points(b, a, c0, c1, cfg)
-    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a, ())], cfg, eyes=eyes)
+    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a, ())], replace(cfg, hinge_reach_m=None), eyes=eyes)
     if found is None:
         return JointEstimate(PRISMATIC, unit(c1 - c0 + 1e-9), c0, float(np.linalg.norm(c1 - c0)), cand_b, cand_a,
                              JointSource.GEOMETRY, 0.0)

@@ -36,6 +36,11 @@ class GeometryConfig:
     """... and a fitted joint is moved onto that constraint when the chord breaks it by more than this
     (m: a hinge's contact moving along its axis, a slide's moving across it; a real arm knows where its
     hand is to a few mm). None: the contact is not used after the fit."""
+    contact_refit_deg: float | None = 5.0
+    """A hinge the contact turned by more than this (deg) was fitted wrong, and its line with it: the
+    motion is refit from the held joint (and held again) when that refit is acceptable (a wardrobe
+    door fitted 45° off, held to 1.0° with its line 9.6 cm off: refit 2.7 cm). None: the held joint
+    stands."""
     revolute_min_deg: float = 2.0
     """Rotation (deg) below which a fitted motion is a translation (prismatic) and is refined as one:
     GEOMETRY_NOTES measured this threshold typing 25 of 25 joints."""
@@ -158,6 +163,18 @@ class GeometryConfig:
     the plane by more than this (deg) is a spin in the plane that a featureless front does not pin
     down, and the fit is redone from the swing that turns the part's plane as fitted about an axis in
     it. Correct fits on val and validation-source interactions leave it by at most 4.5°."""
+    hinge_reach_m: float | None = 0.05
+    """A hinge is fixed to its part's edge. A rotation fitted with its axis line farther than this (m)
+    from every point of the part is redone flipped — the same swing preceded by a half turn of the
+    part about the contact — which a part grasped at its middle fits about as well (a microwave
+    door's 100° swing read as 80° about a line 20 cm from the door); the flipped fit wins when its
+    line passes within this of the part and it explains at least ``hinge_flip_score_ratio`` as much.
+    None: not used (the classical baseline, :func:`~.acceptance.geometric_only`)."""
+    hinge_flip_score_ratio: float = 0.8
+    """A flipped fit whose hinge lies at the part wins over one whose hinge cannot (``hinge_reach_m``)
+    when it explains at least this fraction of what that one explains: the misread swings of
+    validation-source doors explained 1.0–1.2 times what their true motion did, a correct fit's
+    flip at most 0.45 times."""
 
     # --- free space (known cameras) ----------------------------------------------------------
     seen_bin_rad: float = 0.012

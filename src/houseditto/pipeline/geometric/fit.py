@@ -137,6 +137,45 @@ def _in_plane_refit(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache,
     return refit
 
 
+def _line_gap_m(r: np.ndarray, t: np.ndarray, pts: np.ndarray) -> float:
+    """How far (m) the axis line of the rotation ``(r, t)`` passes from the nearest of ``pts`` (N, 3)."""
+    from houseditto.geometry import screw_from_motion
+
+    screw = screw_from_motion(r, t, pts.mean(axis=0), 0.0)
+    offset = pts - screw.pivot
+    return float(np.min(np.linalg.norm(offset - np.outer(offset @ screw.axis, screw.axis), axis=1)))
+
+
+def _hinge_at_part(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache, anchor):
+    """For a rotation whose axis line passes farther than ``hinge_reach_m`` from the part (``mob_b``
+    of ``b``): the fit refined from the flipped motion — a half turn about the axis direction through
+    the contact, then the fitted motion, which carries the contact alike — when its line passes
+    nearer the part, within ``hinge_reach_m``, it is acceptable whenever the first was, and it
+    explains at least ``hinge_flip_score_ratio`` as much; else None."""
+    from scipy.spatial.transform import Rotation
+
+    from houseditto.geometry import rotation_angle
+
+    if cfg.hinge_reach_m is None or not mob_b.any() or rotation_angle(fit.rotation) < np.deg2rad(cfg.revolute_min_deg):
+        return None
+    part = b[mob_b]
+    gap = _line_gap_m(fit.rotation, fit.translation, part)
+    if gap <= cfg.hinge_reach_m:
+        return None
+    axis = Rotation.from_matrix(fit.rotation).as_rotvec()
+    half_turn = Rotation.from_rotvec(axis / np.linalg.norm(axis) * np.pi).as_matrix()
+    r = fit.rotation @ half_turn
+    refit = _refine(b, a, r, fit.rotation @ (c0 - half_turn @ c0) + fit.translation, c0, c1, cfg, cache, anchor)
+    least = cfg.hinge_flip_score_ratio * score(fit.rotation, fit.translation)
+    if refit is None or rotation_angle(refit.rotation) < np.deg2rad(cfg.revolute_min_deg) or \
+            rotation_angle(refit.rotation) > np.deg2rad(cfg.max_rotation_deg) or \
+            _line_gap_m(refit.rotation, refit.translation, part) > min(gap, cfg.hinge_reach_m) or \
+            (acceptable(fit, cfg) and not acceptable(refit, cfg)) or \
+            score(refit.rotation, refit.translation) < least:
+        return None
+    return refit
+
+
 def _map_threads(fn, items: list) -> list:
     """``[fn(x) for x in items]``, side by side on up to :func:`~houseditto.threads.compute_threads`
     threads (the candidates' fits share only read-only clouds and trees: the same results in the same
@@ -162,7 +201,8 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     most (:func:`explained_fraction`) — among those whose fit is :func:`acceptable`, when any is — the
     one with the lowest residual wins: on val interactions the residual picks the better axis
     wherever the network's and the change-detection candidates disagree; a flat part's rotation about
-    an axis out of its plane is refit about one in it (:func:`_in_plane_refit`). Returns (fit,
+    an axis out of its plane is refit about one in it (:func:`_in_plane_refit`), and a hinge far from
+    its part is refit flipped (:func:`_hinge_at_part`). Returns (fit,
     mobile_before, mobile_after — the whole part's :func:`part_segmentation`), or None without a usable candidate
     set. ``c0``, ``c1`` (3,): the contact before and after; ``eyes``: the clouds' camera positions
     (before (V, 3), after (V, 3)), for the final segmentation (:func:`seen_spaces`).
@@ -190,7 +230,22 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     fit = max((r for r in pool if r[0] >= top - cfg.score_tie), key=lambda r: r[1])[2]
     seen = seen_spaces(b, a, eyes, cfg)
     mob_b, mob_a = part_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache, seen=seen)
-    refit = _in_plane_refit(b, a, fit, mob_b, c0, c1, score, cfg, cache, anchor)
-    if refit is None:
-        return fit, mob_b, mob_a
-    return refit, *part_segmentation(b, a, refit.rotation, refit.translation, c0, c1, cfg, cache, seen=seen)
+    for redo in (_in_plane_refit, _hinge_at_part):
+        refit = redo(b, a, fit, mob_b, c0, c1, score, cfg, cache, anchor)
+        if refit is not None:
+            fit = refit
+            mob_b, mob_a = part_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache, seen=seen)
+    return fit, mob_b, mob_a
+
+
+def refit_from(b, a, r, t, c0, c1, cfg: GeometryConfig, eyes=None):
+    """The motion refined (:func:`_refine`) from the start ``(r, t)`` — a joint held to the contact
+    (:mod:`~houseditto.pipeline.geometric.contact`) — and its whole-part segmentation: (fit,
+    mobile_before, mobile_after), or None without a usable segmentation (arguments as
+    :func:`fit_moving_part`)."""
+    cache = segmentation_cache(b, a, cfg)
+    fit = _refine(b, a, r, t, c0, c1, cfg, cache, (c0, c1, cfg.anchor_weight))
+    if fit is None:
+        return None
+    return fit, *part_segmentation(b, a, fit.rotation, fit.translation, c0, c1, cfg, cache,
+                                   seen=seen_spaces(b, a, eyes, cfg))

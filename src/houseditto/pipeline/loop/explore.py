@@ -203,13 +203,14 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
         todo = [k for k in range(len(tiles)) if given[k] < len(tiles[k].grasps)]
         while todo:
             heads = [tiles[k].grasps[given[k]] for k in todo]
-            nxt = [static.discounted(g, s) for g, s in zip(heads, ranker.scores(heads))]
-            k = todo.pop(int(np.argmax(nxt)))
-            for g in tiles[k].grasps[given[k]:]:
+            head_scores = ranker.scores(heads)
+            pick = int(np.argmax([static.discounted(g, s) for g, s in zip(heads, head_scores)]))
+            k, head_score = todo.pop(pick), float(head_scores[pick])
+            for j, g in enumerate(tiles[k].grasps[given[k]:]):
                 given[k] += 1
                 if book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m):
                     continue
-                score = float(ranker.scores([g])[0])
+                score = head_score if j == 0 else float(ranker.scores([g])[0])
                 if static.spent(g, score):
                     log.skipped_static_region += 1
                     continue

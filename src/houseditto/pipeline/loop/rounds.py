@@ -69,7 +69,10 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
                     witnesses: tuple[JointEstimate, ...] | list[JointEstimate] = ()) -> JointEstimate:
     """One joint from several rounds: those whose axis lies within ``consensus_agree_deg`` of the
     medoid axis (closest to all others) are averaged: axis = mean of the sign-aligned axes, pivot =
-    mean of their axis points nearest ``centre``. A tie (two rounds that disagree) goes to the round
+    the (per-coordinate) median of their axis points nearest ``centre`` — a round whose hinge line lay
+    far off, its axis held to the contact (:mod:`~houseditto.pipeline.geometric.contact`) but not its
+    line, does not move the part's line among three or more (a dishwasher flap's 26 cm round among
+    three within 1.5 cm put its mean 9.5 cm off). A tie (two rounds that disagree) goes to the round
     more of the ``witnesses`` agree with (within ``consensus_agree_deg``: fits of the same part that
     failed acceptance, weaker evidence but evidence; a witness far from both says nothing), then to
     the later round. (Weighting by the motion seen was worse: the largest pulls
@@ -84,10 +87,9 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
     medoid = estimates[min(range(len(estimates)), key=lambda i: (round(cost[i], tie), -support[i], -i))]
     agree = [e for e in estimates if axis_angle_error(e.axis, medoid.axis) <= agree_rad]
     best = max(agree, key=lambda e: e.state)
-    w = np.ones(len(agree))
     axes = np.array([e.axis * np.sign(np.dot(e.axis, best.axis) + 1e-12) for e in agree])
     pivots = np.array([closest_point_on_line(centre, e.pivot, e.axis) for e in agree])
-    return replace(best, axis=unit(w @ axes), pivot=(w @ pivots) / w.sum())
+    return replace(best, axis=unit(axes.sum(axis=0)), pivot=np.median(pivots, axis=0))
 
 
 def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
