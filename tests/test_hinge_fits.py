@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from houseditto.conventions import closest_point_on_line
 from houseditto.geometry import IcpResult, screw_from_motion
 from houseditto.pipeline.geometric import GeometryConfig
 from houseditto.pipeline.geometric.acceptance import _held, _screw
@@ -44,9 +45,10 @@ def _door_scene(contact_x=0.175):
 
 
 def _hinge_error_m(fit, b, mask):
-    screw = screw_from_motion(fit.rotation, fit.translation, b[mask].mean(axis=0))
-    foot = screw.pivot + (b[mask].mean(axis=0) - screw.pivot) @ screw.axis * screw.axis
-    true_foot = HINGE + np.array([0.0, 0.0, b[mask].mean(axis=0)[2]])
+    centre = b[mask].mean(axis=0)
+    screw = screw_from_motion(fit.rotation, fit.translation, centre)
+    foot = closest_point_on_line(centre, screw.pivot, screw.axis)
+    true_foot = HINGE + np.array([0.0, 0.0, centre[2]])
     return float(np.linalg.norm(foot - true_foot)), float(np.degrees(screw.state))
 
 
@@ -74,7 +76,7 @@ def test_a_hinge_fitted_far_off_is_refit_from_the_joint_the_contact_holds():
     for refit_deg in (None, cfg.contact_refit_deg):
         c = replace(cfg, contact_refit_deg=refit_deg)
         *_, held = _held(wrong, mask, mask, _screw(wrong, b, mask, c0, c), b, a, c0, c1, c, None)
-        foot = held.pivot + (b[mask].mean(axis=0) - held.pivot) @ held.axis * held.axis
+        foot = closest_point_on_line(b[mask].mean(axis=0), held.pivot, held.axis)
         errors.append(float(np.linalg.norm(foot[:2] - HINGE[:2])))
         assert np.degrees(np.arccos(abs(held.axis[2]))) < 0.5
     assert errors[0] > 0.1 and errors[1] < 0.01
