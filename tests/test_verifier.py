@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 
 import numpy as np
 import pytest
@@ -182,3 +183,25 @@ def test_verifier_trains_resumes_and_verifies(verifier_data, tmp_path):
     want = [int(k) for k in np.argsort(-scores, kind="stable") if scores[k] >= 0.5][:3]
     assert [h.index for h in kept] == want  # the candidates scoring ≥ 0.5, best first, at most 3
     assert [h.score for h in kept] == pytest.approx(scores[want].tolist())
+
+
+def test_tile_candidates_are_the_coverage_phases_grasps_on_the_full_scan():
+    """``tile_candidates``: grasps of the coverage phase's tiles, each indexed onto its nearest point of
+    the full scan, on static furniture as well as on parts (the loop's failed tries are mostly there)."""
+    from houseditto.assets.apartment import write_apartment
+    from houseditto.assets.scene_spec import load_scene
+    from houseditto.data.verifier_data import tile_hotspots
+    from houseditto.sim.sensing import scan_scene
+    from houseditto.sim.world import PyBulletWorld
+
+    seed = one_room_seeds(1)[0]
+    with tempfile.TemporaryDirectory() as tmp, PyBulletWorld(load_scene(write_apartment(seed, tmp))) as world:
+        scan = scan_scene(world, TINY.scan, seed=seed)
+    eyes = np.asarray(scan.meta["viewpoints"])
+    hotspots = tile_hotspots(scan.xyz, np.full(len(scan.xyz), 0.5), eyes, 40, np.random.default_rng(0))
+    assert len(hotspots) == 40 and len({h.index for h in hotspots}) > 30
+    gaps = [np.linalg.norm(scan.xyz[h.index] - h.point) for h in hotspots]
+    assert max(gaps) < 0.03
+    on_part = scan.truth.part_index[[h.index for h in hotspots]] >= 0
+    assert 0 < on_part.sum() < len(hotspots)
+    assert tile_hotspots(scan.xyz, np.zeros(len(scan.xyz)), eyes, 0, np.random.default_rng(0)) == []

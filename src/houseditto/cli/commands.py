@@ -142,7 +142,7 @@ def cmd_collect_verifier(args) -> int:
     from houseditto.data.verifier_data import VerifierDataConfig, collect_verifier_data
 
     seeds = [split_seed(args.split, i) for i in args.scenes]
-    cfg = apply(VerifierDataConfig(), args, ("world", "weights", "candidates", "random_candidates"))
+    cfg = apply(VerifierDataConfig(), args, ("world", "weights", "candidates", "random_candidates", "tile_candidates"))
     t = collect_verifier_data(args.out, args.split, seeds, cfg, args.workers, progress=not args.quiet)
     say(args, f"{args.out}: {t['scenes']} scenes, {t['hotspots']} hotspots tried ({t['positives']} moved a part), "
               f"{t['failed']} failed")

@@ -206,6 +206,7 @@ def _collect_verifier(s, common) -> None:
     add_flag(s, Flag(VERIFIER_DATA, "weights"))
     add_flag(s, Flag(VERIFIER_DATA, "candidates"))
     add_flag(s, Flag(VERIFIER_DATA, "random_candidates"))
+    add_flag(s, Flag(VERIFIER_DATA, "tile_candidates"))
 
 
 def _hotspots(s, common) -> None:

@@ -45,6 +45,11 @@ class VerifierDataConfig:
     """Further hotspots per scene at random scan points off the walls and floor, half of them on
     movable parts (simulator truth picks the mix, never the label): the verifier then also learns
     from points the map would not have proposed (e.g. fronts of a look it has not seen)."""
+    tile_candidates: int = 0
+    """Further hotspots per scene from the coverage phase's tiles (the scan's planar regions cut into
+    tiles, each tile's best point and points inside its edges: what the loop's second phase pulls),
+    drawn at random among all the tiles' grasps: mostly carcass panels and fronts, the surfaces on
+    which the shipped loop spends most of its failed tries."""
     store_points: int = 2048
     """Each window is thinned to at most this many points for storage."""
     nms: NMSConfig = field(default_factory=NMSConfig)
@@ -86,6 +91,7 @@ def collect_verifier_scene(seed: int, cfg: VerifierDataConfig) -> dict:
             scores = predict_affordance(cached_affordance_model(cfg.weights), scan)
             hotspots = find_hotspots(scan.xyz, scores, eyes, replace(cfg.nms, max_hotspots=cfg.candidates))
             hotspots += random_hotspots(world, scan, eyes, cfg.random_candidates, rng)
+            hotspots += tile_hotspots(scan.xyz, scores, eyes, cfg.tile_candidates, rng)
             outcomes = judge_hotspots(world, hotspots)
             categories = [o.category for o in world.scene.objects]
         finally:
@@ -120,6 +126,26 @@ def random_hotspots(world, scan, eyes: np.ndarray, n: int, rng: np.random.Genera
     idx = np.concatenate(picked).astype(np.int64)
     normals = estimate_normals(scan.xyz, eyes, at=idx)
     return [Hotspot(scan.xyz[i].astype(np.float64), nrm, 0.0, int(i)) for i, nrm in zip(idx, normals)]
+
+
+def tile_hotspots(xyz: np.ndarray, scores: np.ndarray, eyes: np.ndarray, n: int, rng: np.random.Generator) -> list:
+    """``n`` of the coverage phase's grasps on the scan ``xyz`` (N, 3) m with affordance ``scores``
+    (N,) (:func:`~houseditto.pipeline.loop.coverage.coverage_tiles`, default configuration), drawn at
+    random, each re-indexed onto its nearest scan point (the tiles index a thinned scan)."""
+    from dataclasses import replace
+
+    from scipy.spatial import cKDTree
+
+    from houseditto.pipeline.loop.coverage import CoverageConfig, coverage_tiles
+
+    if n <= 0:
+        return []
+    grasps = [g for tile in coverage_tiles(xyz, scores, eyes, CoverageConfig()) for g in tile.grasps]
+    if not grasps:
+        return []
+    picked = rng.choice(len(grasps), min(n, len(grasps)), replace=False)
+    nearest = cKDTree(xyz).query(np.array([grasps[i].point for i in picked]))[1]
+    return [replace(grasps[i], index=int(j)) for i, j in zip(picked, nearest)]
 
 
 def _collect_one(root: str, seed: int, cfg: VerifierDataConfig) -> SceneOutcome:
