@@ -194,7 +194,9 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
     """The coverage phase, in passes: every tile gets its next grasp that no found part covers and
     that ``static`` does not skip (its best first), up to ``tries_per_tile`` grasps each; within a
     pass the tiles go in the order of their next grasps' scores (the ranker's, discounted by
-    ``static``; their own until the ranker is active)."""
+    ``static``; their own until the ranker is active), a tile whose next grasp is skipped competing
+    again with its following one, so the grasp the stop score is compared with is always the best
+    one left."""
     from tqdm import tqdm
 
     cover = cfg.coverage
@@ -205,29 +207,30 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
             heads = [tiles[k].grasps[given[k]] for k in todo]
             head_scores = ranker.scores(heads)
             pick = int(np.argmax([static.discounted(g, s) for g, s in zip(heads, head_scores)]))
-            k, head_score = todo.pop(pick), float(head_scores[pick])
-            for j, g in enumerate(tiles[k].grasps[given[k]:]):
-                given[k] += 1
-                if book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m):
-                    continue
-                score = head_score if j == 0 else float(ranker.scores([g])[0])
-                if static.spent(g, score):
-                    log.skipped_static_region += 1
-                    continue
-                score = static.discounted(g, score)
-                if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
-                    return StopReason.BUDGET
-                if log.coverage_tried >= cover.max_tries:
-                    return StopReason.COVERAGE_BUDGET
-                last = log.coverage_new_part_at[-1] if log.coverage_new_part_at else 0
-                if cover.patience and log.coverage_tried - last >= cover.patience:
-                    return StopReason.COVERAGE_PATIENCE
-                if tiles[k].calibrated and score < cover.min_score:
-                    return StopReason.COVERAGE_SCORE
-                log.coverage_tried += 1
-                log.coverage_scores.append(score)
-                if attempt(g):
-                    log.coverage_parts += 1
-                    log.coverage_new_part_at.append(log.coverage_tried)
-                break
+            k, g, score = todo[pick], heads[pick], float(head_scores[pick])
+            given[k] += 1
+            skipped = book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m)
+            if not skipped and static.spent(g, score):
+                log.skipped_static_region += 1
+                skipped = True
+            if skipped:  # the tile's next grasp, if any, competes with every other tile's again
+                if given[k] >= len(tiles[k].grasps):
+                    todo.pop(pick)
+                continue
+            todo.pop(pick)
+            score = static.discounted(g, score)
+            if cfg.max_hotspots_tried and log.tried >= cfg.max_hotspots_tried:
+                return StopReason.BUDGET
+            if log.coverage_tried >= cover.max_tries:
+                return StopReason.COVERAGE_BUDGET
+            last = log.coverage_new_part_at[-1] if log.coverage_new_part_at else 0
+            if cover.patience and log.coverage_tried - last >= cover.patience:
+                return StopReason.COVERAGE_PATIENCE
+            if tiles[k].calibrated and score < cover.min_score:  # the best grasp left: the rest score lower
+                return StopReason.COVERAGE_SCORE
+            log.coverage_tried += 1
+            log.coverage_scores.append(score)
+            if attempt(g):
+                log.coverage_parts += 1
+                log.coverage_new_part_at.append(log.coverage_tried)
     return StopReason.COVERED
