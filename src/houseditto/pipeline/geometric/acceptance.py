@@ -30,10 +30,10 @@ DEFAULTS = GeometryConfig()
 """The configuration the stage runs with unless given another."""
 
 
-def motion_of(est: JointEstimate) -> tuple[np.ndarray, np.ndarray]:
+def motion_of(est) -> tuple[np.ndarray, np.ndarray]:
     """The rigid motion ``(R (3, 3), t (3,) m)``, ``x ↦ R x + t`` in the world frame, that the estimate
-    describes (a translation by ``state`` along ``axis``, or a rotation by ``state`` about the axis
-    through ``pivot``)."""
+    (a :class:`JointEstimate` or a :class:`~houseditto.geometry.Screw`) describes: a translation by
+    ``state`` along ``axis``, or a rotation by ``state`` about the axis through ``pivot``."""
     from scipy.spatial.transform import Rotation
 
     if est.joint_type == PRISMATIC:
@@ -65,10 +65,7 @@ def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes):
     if held.joint_type == PRISMATIC or cfg.contact_refit_deg is None or \
             axis_angle_error(held.axis, screw.axis) <= np.deg2rad(cfg.contact_refit_deg):
         return fit, mob_b, mob_a, held
-    from scipy.spatial.transform import Rotation
-
-    r = Rotation.from_rotvec(held.axis * held.state).as_matrix()
-    found = refit_from(b, a, r, held.pivot - r @ held.pivot, c0, c1, cfg, eyes)
+    found = refit_from(b, a, *motion_of(held), c0, c1, cfg, eyes)
     if found is None or not acceptable(found[0], cfg):
         return fit, mob_b, mob_a, held
     refit, mob_b, mob_a = found

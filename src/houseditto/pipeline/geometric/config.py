@@ -172,9 +172,10 @@ class GeometryConfig:
     None: not used (the classical baseline, :func:`~.acceptance.geometric_only`)."""
     hinge_flip_score_ratio: float = 0.8
     """A flipped fit whose hinge lies at the part wins over one whose hinge cannot (``hinge_reach_m``)
-    when it explains at least this fraction of what that one explains: the misread swings of
-    validation-source doors explained 1.0–1.2 times what their true motion did, a correct fit's
-    flip at most 0.45 times."""
+    when it explains at least this fraction of what that one explains: the three misread swings
+    traced (validation-source doors) explained 1.0–1.2 times what their true motion did; on 49 demo
+    interactions the four fits it was tried on had flips explaining 0.42–0.66 times as much, their
+    lines 8–29 cm from their parts."""
 
     # --- free space (known cameras) ----------------------------------------------------------
     seen_bin_rad: float = 0.012

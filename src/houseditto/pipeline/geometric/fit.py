@@ -137,13 +137,14 @@ def _in_plane_refit(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache,
     return refit
 
 
-def _line_gap_m(r: np.ndarray, t: np.ndarray, pts: np.ndarray) -> float:
-    """How far (m) the axis line of the rotation ``(r, t)`` passes from the nearest of ``pts`` (N, 3)."""
+def _hinge_and_gap(r: np.ndarray, t: np.ndarray, pts: np.ndarray):
+    """The screw of the rotation ``(r, t)`` and how far (m) its axis line passes from the nearest of
+    ``pts`` (N, 3)."""
     from houseditto.geometry import screw_from_motion
 
     screw = screw_from_motion(r, t, pts.mean(axis=0), 0.0)
     offset = pts - screw.pivot
-    return float(np.min(np.linalg.norm(offset - np.outer(offset @ screw.axis, screw.axis), axis=1)))
+    return screw, float(np.min(np.linalg.norm(offset - np.outer(offset @ screw.axis, screw.axis), axis=1)))
 
 
 def _hinge_at_part(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache, anchor):
@@ -159,17 +160,16 @@ def _hinge_at_part(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache, 
     if cfg.hinge_reach_m is None or not mob_b.any() or rotation_angle(fit.rotation) < np.deg2rad(cfg.revolute_min_deg):
         return None
     part = b[mob_b]
-    gap = _line_gap_m(fit.rotation, fit.translation, part)
+    hinge, gap = _hinge_and_gap(fit.rotation, fit.translation, part)
     if gap <= cfg.hinge_reach_m:
         return None
-    axis = Rotation.from_matrix(fit.rotation).as_rotvec()
-    half_turn = Rotation.from_rotvec(axis / np.linalg.norm(axis) * np.pi).as_matrix()
+    half_turn = Rotation.from_rotvec(hinge.axis * np.pi).as_matrix()
     r = fit.rotation @ half_turn
     refit = _refine(b, a, r, fit.rotation @ (c0 - half_turn @ c0) + fit.translation, c0, c1, cfg, cache, anchor)
     least = cfg.hinge_flip_score_ratio * score(fit.rotation, fit.translation)
     if refit is None or rotation_angle(refit.rotation) < np.deg2rad(cfg.revolute_min_deg) or \
             rotation_angle(refit.rotation) > np.deg2rad(cfg.max_rotation_deg) or \
-            _line_gap_m(refit.rotation, refit.translation, part) > min(gap, cfg.hinge_reach_m) or \
+            _hinge_and_gap(refit.rotation, refit.translation, part)[1] > min(gap, cfg.hinge_reach_m) or \
             (acceptable(fit, cfg) and not acceptable(refit, cfg)) or \
             score(refit.rotation, refit.translation) < least:
         return None
