@@ -62,6 +62,7 @@ def _variants() -> dict[str, SystemConfig]:
                                      explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-colour-removal": replace(base, affordance_weights=packaged("affordance_broad_colour.pt")),
         "verifier-normals": replace(base, verifier_weights=packaged("verifier_normals.pt")),
+        "verifier-tiles": replace(base, verifier_weights=packaged("verifier_tiles.pt")),
         "apartment-weights-no-coverage": replace(
             base, affordance_weights=packaged("affordance_apartments.pt"),
             verifier_weights=packaged("verifier_apartments.pt"),

@@ -73,7 +73,8 @@ def test_shipped_articulation_weights_load_with_checksums(variant):
     assert model.cfg.variant == variant and sum(p.numel() for p in model.parameters()) > 1_000_000
 
 
-@pytest.mark.parametrize("name", ["verifier.pt", "verifier_last.pt", "verifier_apartments.pt", "verifier_normals.pt"])
+@pytest.mark.parametrize("name", ["verifier.pt", "verifier_last.pt", "verifier_apartments.pt", "verifier_normals.pt",
+                                  "verifier_tiles.pt"])
 def test_shipped_verifier_weights_load_with_checksums(name):
     model = HotspotVerifier.from_checkpoint(WEIGHTS / name)
     assert sum(p.numel() for p in model.parameters()) > 300_000

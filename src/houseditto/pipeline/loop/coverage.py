@@ -68,13 +68,14 @@ class CoverageConfig:
     patience: int = 0
     """The coverage phase stops after this many of its tries in a row found no new part (0: never; on
     val and the validation source it costs more parts than ``min_score`` for the same tries)."""
-    min_score: float = 0.1
+    min_score: float = 0.25
     """The coverage phase stops when the next grasp's (adapted) score is below this (0: never); only
     on scores that are the verifier's probabilities (a map that scores everything low is the case the
-    phase exists for, so map-scored tiles are tried to ``max_tries``). Chosen
-    on val apartments 0–3 and the validation source (``benchmarks/stop_rules.py``,
-    ``results/generalisation/stop_rules``): against no rule, tries per true part 6.19 → 3.69 and 17.18 →
-    5.89, discovery recall 0.933 → 0.919 and 0.830 → 0.793 (estimated)."""
+    phase exists for, so map-scored tiles are tried to ``max_tries``). Chosen on val apartments 0–3
+    and the validation source by replaying stricter rules on runs stopped at 0.1
+    (``benchmarks/stop_rules.py``, ``results/generalisation/stop_rules/stop_0.1``): against 0.1, tries
+    per true part 4.19 → 3.09 and 3.57 → 2.83, discovery recall 0.940 → 0.926 and 0.894 → 0.863
+    (estimated); 0.2 kept one more part of the validation source at 3.09 tries per part."""
     verifier_prior: bool = True
     """With a verifier, every grasp is scored by it (the probability that pulling there moves a part)
     and the tiles go in order of their best grasp; off, or without one, the map's score."""
