@@ -26,7 +26,7 @@ from houseditto.io_utils import atomic_write_json, atomic_write_text
 
 PATIENCES = (0, 5, 10, 15, 20, 30, 40, 60, 80, 100)
 """Coverage patience values replayed (0: never)."""
-MIN_SCORES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
+MIN_SCORES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5)
 """Coverage score thresholds replayed (0: never)."""
 
 
