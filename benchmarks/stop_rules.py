@@ -7,7 +7,8 @@ Each ``--runs`` folder holds the per-scene records of :mod:`benchmarks.generalis
 coverage phase run with no stop rule but ``coverage.max_tries``). A stop rule only cuts the sequence of
 coverage tries short, and the sequence up to the cut does not depend on the rule, so each rule is
 replayed exactly on the records: the phase stops before try *c* when ``patience`` tries in a row found
-no new part, or when try *c*'s grasp scored (adapted) below ``min_score``.
+no new part, or when try *c*'s grasp scored (adapted) below ``min_score`` (while the loop has found
+no part, below the lower of ``min_score`` and the shipped ``CoverageConfig.min_score_no_part``).
 
 Numbers per source (pooled over its scenes): *parts kept* = new parts the loop filed before the cut
 / all it filed; *recall* = true movable parts matched / true movable parts, estimated as each scene's
@@ -23,6 +24,7 @@ import json
 from pathlib import Path
 
 from houseditto.io_utils import atomic_write_json, atomic_write_text
+from houseditto.pipeline.loop.coverage import CoverageConfig
 
 PATIENCES = (0, 5, 10, 15, 20, 30, 40, 60, 80, 100)
 """Coverage patience values replayed (0: never)."""
@@ -30,14 +32,19 @@ MIN_SCORES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5)
 """Coverage score thresholds replayed (0: never)."""
 
 
-def coverage_cut(record: dict, patience: int, min_score: float) -> int:
-    """Coverage tries made before the rule (``patience``, ``min_score``; 0: off) stops the phase."""
+def coverage_cut(record: dict, patience: int, min_score: float,
+                 min_score_no_part: float = CoverageConfig.min_score_no_part) -> int:
+    """Coverage tries made before the rule (``patience``, ``min_score``; 0: off) stops the phase; while
+    the loop has found no part the score bar is the lower of ``min_score`` and ``min_score_no_part``
+    (as :class:`~houseditto.pipeline.loop.coverage.CoverageConfig` does)."""
     found_at, scores = record["coverage_new_part_at_try"], record["coverage_scores"]
+    found_before = len(record["new_part_at_try"]) - len(found_at)  # parts of the hotspot phase
     last = 0
     for c in range(1, record["coverage_tried"] + 1):
         if patience and (c - 1) - last >= patience:
             return c - 1
-        if scores[c - 1] < min_score:
+        bar = min_score if found_before or last else min(min_score, min_score_no_part)
+        if scores[c - 1] < bar:
             return c - 1
         if c in found_at:
             last = c

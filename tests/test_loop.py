@@ -127,9 +127,13 @@ def test_coverage_stop_rules_end_the_phase_and_say_why():
     _, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),
                               replace(base, coverage=replace(cover, patience=3)), tiles=_tiles(0.4, 0.3))
     assert log.coverage_tried == 3 and log.stop_reason == StopReason.COVERAGE_PATIENCE
-    parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),
-                                  replace(base, coverage=replace(cover, min_score=0.35)), tiles=_tiles(0.4, 0.3))
+    parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(), replace(
+        base, coverage=replace(cover, min_score=0.35, min_score_no_part=0.35)), tiles=_tiles(0.4, 0.3))
     assert not parts and log.coverage_tried == 4 and log.stop_reason == StopReason.COVERAGE_SCORE
+    parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),  # nothing found yet: the lower bar
+                                  replace(base, coverage=replace(cover, min_score=0.35, min_score_no_part=0.25)),
+                                  tiles=_tiles(0.4, 0.3))
+    assert len(parts) == 1 and log.coverage_new_part_at == [5] and log.stop_reason == StopReason.COVERED
     parts, log = explore_hotspots(ScriptedRobot(), [], GeometricEstimator(),  # map scores: no score rule
                                   replace(base, coverage=replace(cover, min_score=0.35)),
                                   tiles=_tiles(0.4, 0.3, calibrated=False))

@@ -69,13 +69,19 @@ class CoverageConfig:
     """The coverage phase stops after this many of its tries in a row found no new part (0: never; on
     val and the validation source it costs more parts than ``min_score`` for the same tries)."""
     min_score: float = 0.25
-    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never); only
-    on scores that are the verifier's probabilities (a map that scores everything low is the case the
-    phase exists for, so map-scored tiles are tried to ``max_tries``). Chosen on val apartments 0–3
-    and the validation source by replaying stricter rules on runs stopped at 0.1
-    (``benchmarks/stop_rules.py``, ``results/generalisation/stop_rules/stop_0.1``): against 0.1, tries
-    per true part 4.19 → 3.09 and 3.57 → 2.83, discovery recall 0.940 → 0.926 and 0.894 → 0.863
-    (estimated); 0.2 kept one more part of the validation source at 3.09 tries per part."""
+    """The coverage phase stops when the next grasp's (adapted) score is below this (0: never), once
+    the loop has found a part (before that, ``min_score_no_part``); only on scores that are the
+    verifier's probabilities (a map that scores everything low is the case the phase exists for, so
+    map-scored tiles are tried to ``max_tries``). Chosen on val apartments 0–3 and the validation
+    source by replaying stricter rules on runs stopped at 0.1 (``benchmarks/stop_rules.py``,
+    ``results/generalisation/stop_rules/stop_0.1``, with ``min_score_no_part``): against 0.1, tries
+    per true part 4.19 → 3.09 and 3.57 → 2.86, discovery recall 0.940 → 0.926 and 0.894 → 0.874
+    (estimated); 0.2 kept one more part of the validation source, at 3.09 tries per part."""
+    min_score_no_part: float = 0.1
+    """The stop score while the loop has found no part in the scene: there the verifier has not yet
+    been right once, and a small cabinet whose hotspot phase found nothing (validation source
+    scene_00: its part at a grasp scored 0.20, after two scored 0.58 and 0.53 had failed) would
+    otherwise be left with nothing found."""
     verifier_prior: bool = True
     """With a verifier, every grasp is scored by it (the probability that pulling there moves a part)
     and the tiles go in order of their best grasp; off, or without one, the map's score."""

@@ -226,7 +226,8 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
             last = log.coverage_new_part_at[-1] if log.coverage_new_part_at else 0
             if cover.patience and log.coverage_tried - last >= cover.patience:
                 return StopReason.COVERAGE_PATIENCE
-            if tiles[k].calibrated and score < cover.min_score:  # the best grasp left: the rest score lower
+            stop_below = cover.min_score if log.new_part_at else min(cover.min_score, cover.min_score_no_part)
+            if tiles[k].calibrated and score < stop_below:  # the best grasp left: the rest score lower
                 return StopReason.COVERAGE_SCORE
             log.coverage_tried += 1
             log.coverage_scores.append(score)
