@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import tempfile
 
 import numpy as np
 import pytest
@@ -185,7 +184,7 @@ def test_verifier_trains_resumes_and_verifies(verifier_data, tmp_path):
     assert [h.score for h in kept] == pytest.approx(scores[want].tolist())
 
 
-def test_tile_candidates_are_the_coverage_phases_grasps_on_the_full_scan():
+def test_tile_candidates_are_the_coverage_phases_grasps_on_the_full_scan(tmp_path):
     """``tile_candidates``: grasps of the coverage phase's tiles, each indexed onto its nearest point of
     the full scan, on static furniture as well as on parts (the loop's failed tries are mostly there)."""
     from houseditto.assets.apartment import write_apartment
@@ -195,7 +194,7 @@ def test_tile_candidates_are_the_coverage_phases_grasps_on_the_full_scan():
     from houseditto.sim.world import PyBulletWorld
 
     seed = one_room_seeds(1)[0]
-    with tempfile.TemporaryDirectory() as tmp, PyBulletWorld(load_scene(write_apartment(seed, tmp))) as world:
+    with PyBulletWorld(load_scene(write_apartment(seed, tmp_path))) as world:
         scan = scan_scene(world, TINY.scan, seed=seed)
     eyes = np.asarray(scan.meta["viewpoints"])
     hotspots = tile_hotspots(scan.xyz, np.full(len(scan.xyz), 0.5), eyes, 40, np.random.default_rng(0))
