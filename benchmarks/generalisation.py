@@ -36,7 +36,7 @@ from houseditto.pipeline.system import SystemConfig
 from houseditto.weights import packaged
 
 sys.path.insert(0, str(Path(__file__).parent))
-from records import current_records, stale_note
+from records import current_records, run_record, stale_note
 
 
 def _variants() -> dict[str, SystemConfig]:
@@ -101,24 +101,7 @@ def run_one(job: tuple[str, str, str]) -> str:
     digest = config_digest(cfg)  # of the code this process loaded, read before the run (not after it)
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_scene(scene, tmp, cfg, progress=False)
-    ev, st = summary["evaluation"], summary["stats"]
-    rows = ev["rows"]
-    types = [t["joint_type"] for t in ev["truth_parts"]]
-    found_types = [types[i] for i in ev["found"]]
-    record = {"variant": variant, "scene": Path(scene).name, "digest": digest,
-              "true_parts": ev["true_parts"], "found": len(ev["found"]), "predicted": ev["predicted_parts"],
-              "true_prismatic": types.count("prismatic"), "found_prismatic": found_types.count("prismatic"),
-              "true_revolute": types.count("revolute"), "found_revolute": found_types.count("revolute"),
-              "axis_deg": {jt: [r["axis_deg"] for r in rows if r["joint_type"] == jt]
-                           for jt in ("prismatic", "revolute")},
-              "tried": st["hotspots_tried"], "new_part_at_try": st["new_part_at_try"],
-              "deferred_tried_at_try": st["deferred_tried_at_try"],
-              "skipped_static_region": st["skipped_static_region"], "static_regions": st["static_regions"],
-              "coverage_tried": st["coverage_tried"],
-              "coverage_new_parts": st["coverage_new_parts"], "hotspots": st["hotspots"],
-              "hotspots_end": st["hotspots_end"], "coverage_new_part_at_try": st["coverage_new_part_at_try"],
-              "coverage_scores": st["coverage_scores"],
-              "stop_reason": st["stop_reason"], "seconds": summary["stats"]["timings_s"]["total_s"]}
+    record = {"variant": variant, "scene": Path(scene).name, "digest": digest, **run_record(summary)}
     atomic_write_json(out_file, record)
     return f"{variant} {record['scene']}: {record['found']}/{record['true_parts']} parts, {record['tried']} tries"
 

@@ -38,7 +38,7 @@ from houseditto.eval.bootstrap import SceneBootstrap
 from houseditto.io_utils import atomic_write_json, atomic_write_text
 
 sys.path.insert(0, str(Path(__file__).parent))
-from records import current_records, stale_note
+from records import current_records, run_record, stale_note
 
 CONDITIONS: dict[str, str] = {
     "none": "",
@@ -86,15 +86,8 @@ def run_one(job: tuple[str, str, str]) -> str:
     stamp = digest(condition)  # of the code this process loaded, read before the run (not after it)
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_scene(scene, tmp, _config(condition), progress=False)
-    ev = summary["evaluation"]
-    types = [t["joint_type"] for t in ev["truth_parts"]]
-    record = {"condition": condition, "digest": stamp,
-              "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
-              "true_parts": ev["true_parts"], "found": len(ev["found"]), "predicted": ev["predicted_parts"],
-              "true_revolute": types.count("revolute"), "true_prismatic": types.count("prismatic"),
-              "axis_deg": {jt: [r["axis_deg"] for r in ev["rows"] if r["joint_type"] == jt]
-                           for jt in ("prismatic", "revolute")},
-              "tried": summary["stats"]["hotspots_tried"]}
+    record = {"condition": condition, "digest": stamp, "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
+              **run_record(summary)}
     atomic_write_json(out_file, record)
     return f"{condition} {record['scene']}: {record['found']}/{record['true_parts']}"
 
@@ -110,10 +103,10 @@ def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless
         if rec is None or rec.get("digest") != noiseless_digest:
             left.append(job)
             continue
-        keys = ("true_parts", "found", "predicted", "true_revolute", "true_prismatic", "axis_deg", "tried")
+        scored = {k: v for k, v in rec.items() if k not in ("variant", "scene", "digest")}
         atomic_write_json(out_file, {"condition": condition, "digest": noiseless_digest,
                                      "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
-                                     **{k: rec[k] for k in keys}, "from": str(source)})
+                                     **scored, "from": str(source)})
     return left
 
 

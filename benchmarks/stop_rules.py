@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from houseditto.io_utils import atomic_write_json, atomic_write_text
@@ -32,19 +33,18 @@ MIN_SCORES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5)
 """Coverage score thresholds replayed (0: never)."""
 
 
-def coverage_cut(record: dict, patience: int, min_score: float,
-                 min_score_no_part: float = CoverageConfig.min_score_no_part) -> int:
-    """Coverage tries made before the rule (``patience``, ``min_score``; 0: off) stops the phase; while
-    the loop has found no part the score bar is the lower of ``min_score`` and ``min_score_no_part``
-    (as :class:`~houseditto.pipeline.loop.coverage.CoverageConfig` does)."""
+def coverage_cut(record: dict, patience: int, min_score: float) -> int:
+    """Coverage tries made before the rule (``patience``, ``min_score``; 0: off) stops the phase; the
+    score bar is :meth:`CoverageConfig.stop_score <houseditto.pipeline.loop.coverage.CoverageConfig.stop_score>`
+    with that ``min_score`` (lower while the loop has found no part)."""
+    rule = replace(CoverageConfig(), min_score=min_score)
     found_at, scores = record["coverage_new_part_at_try"], record["coverage_scores"]
     found_before = len(record["new_part_at_try"]) - len(found_at)  # parts of the hotspot phase
     last = 0
     for c in range(1, record["coverage_tried"] + 1):
         if patience and (c - 1) - last >= patience:
             return c - 1
-        bar = min_score if found_before or last else min(min_score, min_score_no_part)
-        if scores[c - 1] < bar:
+        if scores[c - 1] < rule.stop_score(bool(found_before or last)):
             return c - 1
         if c in found_at:
             last = c

@@ -113,6 +113,24 @@ def test_box_inertia_by_hand():
     assert np.isclose(tensor[0, 1], (13 - 10) * c * s) and np.allclose(tensor[:, 2], [0, 0, 5])
 
 
+def test_box_overlaps_by_hand_all_pairs_at_once():
+    from houseditto.export.boxes import boxes_overlap, shrink_clear
+
+    c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
+    turned = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])  # 45° about z: reaches 0.707 along x
+    half = np.full(3, 0.5)
+    centres = np.array([[0.9, 0, 0], [1.1, 0, 0], [1.15, 0, 0], [1.25, 0, 0], [0.9, 0.9, 0.0]])
+    rots = np.array([np.eye(3), np.eye(3), turned, turned, turned])
+    # unit cubes 0.9 and 1.1 apart; the turned cube 1.15 (corner in) and 1.25 (clear) away; a corner
+    # 0.9 away along both x and y clears the cube's corner only through the turned cube's face axis
+    assert boxes_overlap(np.zeros(3), np.eye(3), half, centres, rots, np.tile(half, (5, 1))).tolist() == \
+        [True, False, True, False, False]
+    # an obstacle cut off the box's +x side, the next one then clear of it
+    lo, hi = shrink_clear(np.full(3, -0.5), np.full(3, 0.5), np.eye(3), [(np.array([0.9, 0, 0]), np.eye(3), half),
+                                                                          (np.array([0.2, 0, 0]), np.eye(3), half)])
+    assert np.allclose(lo, [-0.5, -0.5, -0.5]) and np.allclose(hi, [-0.3, 0.5, 0.5])
+
+
 def test_urdf_inertia_is_the_box_inertia(twin):
     """The tensor each link's <inertial> describes (rpy-rotated principal moments) equals the solid box's
     tensor computed in the world frame; pybullet reads the same."""
@@ -322,8 +340,6 @@ def test_static_boxes_sit_on_the_surfaces_and_clear_every_sweep(twin):
     assert floor.sum() == 1 and abs(hi[floor, 2][0]) < 0.003  # the median of a noisy floor, not its top
     assert np.prod((hi - lo)[floor][0, :2]) > 1.0  # one big box, not a voxel carpet
     for p in model.parts:
-        for c, r, h in zip(*swept_boxes(p, cfg.keepout_margin_m - 1e-4)):
-            reach = np.abs(r) @ h  # the swept box's world AABB first, the exact test on what it touches
-            near = np.all((lo <= c + reach) & (hi >= c - reach), axis=1)
-            for a, b in zip(lo[near], hi[near]):
-                assert not boxes_overlap((a + b) / 2, np.eye(3), (b - a) / 2, c, r, h), (p.id, a, b)
+        sweep = swept_boxes(p, cfg.keepout_margin_m - 1e-4)
+        for a, b in zip(lo, hi):
+            assert not boxes_overlap((a + b) / 2, np.eye(3), (b - a) / 2, *sweep).any(), (p.id, a, b)

@@ -112,30 +112,43 @@ def swept_part_mask(xyz: np.ndarray, parts, margin_m: float = 0.01) -> np.ndarra
     return mask
 
 
-def boxes_overlap(c1, r1, h1, c2, r2, h2, eps: float = 1e-9) -> bool:
-    """Whether two oriented boxes (centre (3,), axes as columns (3, 3), half sizes (3,)) intersect
-    (separating-axis test over the 15 candidate axes)."""
-    r1, r2 = np.asarray(r1, dtype=np.float64), np.asarray(r2, dtype=np.float64)
-    axes = np.concatenate([r1.T, r2.T, np.cross(r1.T[:, None, :], r2.T[None, :, :]).reshape(9, 3)])
-    norms = np.linalg.norm(axes, axis=1)
-    axes = axes[norms > 1e-9] / norms[norms > 1e-9, None]
-    d = np.asarray(c2, dtype=np.float64) - np.asarray(c1, dtype=np.float64)
+def boxes_overlap(c1, r1, h1, centres, rots, halves, eps: float = 1e-9) -> np.ndarray:
+    """(K,) bool: whether the oriented box (centre (3,), axes as columns (3, 3), half sizes (3,))
+    intersects each of K others (``centres`` (K, 3), ``rots`` (K, 3, 3), ``halves`` (K, 3)):
+    separating-axis test over the 15 candidate axes per pair, all pairs at once (an edge-edge axis of
+    parallel edges is no candidate)."""
+    r1 = np.asarray(r1, dtype=np.float64)
+    rots = np.asarray(rots, dtype=np.float64).reshape(-1, 3, 3)
+    k = len(rots)
+    edges = np.cross(np.broadcast_to(r1.T[None, :, None, :], (k, 3, 3, 3)), np.swapaxes(rots, 1, 2)[:, None, :, :])
+    axes = np.concatenate([np.broadcast_to(r1.T, (k, 3, 3)), np.swapaxes(rots, 1, 2), edges.reshape(k, 9, 3)], axis=1)
+    norms = np.linalg.norm(axes, axis=2, keepdims=True)
+    axes = np.where(norms > 1e-9, axes / np.where(norms > 1e-9, norms, 1.0), 0.0)
+    d = np.asarray(centres, dtype=np.float64).reshape(-1, 3) - np.asarray(c1, dtype=np.float64)
     ra = np.abs(axes @ r1) @ np.asarray(h1, dtype=np.float64)
-    rb = np.abs(axes @ r2) @ np.asarray(h2, dtype=np.float64)
-    return bool(np.all(np.abs(axes @ d) <= ra + rb + eps))
+    rb = np.einsum("kaj,kj->ka", np.abs(axes @ rots), np.asarray(halves, dtype=np.float64).reshape(-1, 3))
+    return np.all(np.abs(np.einsum("kai,ki->ka", axes, d)) <= ra + rb + eps, axis=1)
 
 
 def shrink_clear(lo: np.ndarray, hi: np.ndarray, rot: np.ndarray, obstacles) -> tuple[np.ndarray, np.ndarray] | None:
     """Shrink the box with axes ``rot`` (columns) and extents ``lo``..``hi`` (3,) along them (coordinates
     ``rot.T @ x``) until it meets none of the ``obstacles`` (iterable of (centre, rot, half) oriented
-    boxes): each overlap is removed by moving the one face that keeps the most volume to the far side of
-    the obstacle's extent along that axis. ``None`` when nothing is left."""
+    boxes), in their order: each overlap is removed by moving the one face that keeps the most volume to
+    the far side of the obstacle's extent along that axis. ``None`` when nothing is left."""
     lo, hi, rot = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64), np.asarray(rot, dtype=np.float64)
-    for c, r, h in obstacles:
-        if not boxes_overlap(rot @ ((lo + hi) / 2.0), rot, (hi - lo) / 2.0, c, r, h):
-            continue
-        mid = rot.T @ np.asarray(c, dtype=np.float64)
-        rad = np.abs(rot.T @ np.asarray(r, dtype=np.float64)) @ np.asarray(h, dtype=np.float64)
+    obstacles = list(obstacles)
+    if not obstacles:
+        return lo, hi
+    centres, rots, halves = (np.array([o[i] for o in obstacles], dtype=np.float64) for i in range(3))
+    i = 0
+    while i < len(obstacles):  # the next obstacle the box meets, tested against all those left at once
+        hit = np.flatnonzero(boxes_overlap(rot @ ((lo + hi) / 2.0), rot, (hi - lo) / 2.0,
+                                           centres[i:], rots[i:], halves[i:]))
+        if not len(hit):
+            break
+        i += int(hit[0])
+        mid = rot.T @ centres[i]
+        rad = np.abs(rot.T @ rots[i]) @ halves[i]
         best, best_vol = None, 0.0
         for k in range(3):
             for side, value in ((1, mid[k] - rad[k]), (0, mid[k] + rad[k])):
@@ -150,4 +163,5 @@ def shrink_clear(lo: np.ndarray, hi: np.ndarray, rot: np.ndarray, obstacles) -> 
         if best is None:
             return None
         lo, hi = best
+        i += 1
     return lo, hi

@@ -46,9 +46,7 @@ class SeenSpace:
             lo = ij[ok].min(axis=0)
             grid = np.full(tuple(ij[ok].max(axis=0) - lo + 1), np.inf)
             flat = np.ravel_multi_index(tuple((ij[ok] - lo).T), grid.shape)
-            order = np.lexsort((dist[ok], flat))  # by bin, nearest first
-            first = order[np.r_[True, flat[order][1:] != flat[order][:-1]]]
-            grid.flat[flat[first]] = dist[ok][first]
+            np.minimum.at(grid.reshape(-1), flat, dist[ok])  # the nearest point per bin
             holes = np.isinf(grid)
             grid[holes] = ndimage.minimum_filter(grid, size=2 * cfg.seen_fill_bins + 1, mode="constant",
                                                  cval=np.inf)[holes]

@@ -90,6 +90,11 @@ class CoverageConfig:
     up_cos: float = 0.7
     """A normal whose z exceeds this faces up (a lid, a counter, the floor); below −this, down."""
 
+    def stop_score(self, found_a_part: bool) -> float:
+        """The score below which the phase stops: ``min_score`` once the loop has found a part, the
+        lower of it and ``min_score_no_part`` before."""
+        return self.min_score if found_a_part else min(self.min_score, self.min_score_no_part)
+
 
 @dataclass(frozen=True)
 class Tile:

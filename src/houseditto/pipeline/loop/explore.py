@@ -201,14 +201,18 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
 
     cover = cfg.coverage
     given = np.zeros(len(tiles), int)
+    ranked: dict[int, float] = {}  # tile → the ranker's score of its next grasp, until the next try
     for _ in tqdm(range(cover.tries_per_tile), desc="coverage", unit="pass", disable=not progress):
         todo = [k for k in range(len(tiles)) if given[k] < len(tiles[k].grasps)]
         while todo:
             heads = [tiles[k].grasps[given[k]] for k in todo]
-            head_scores = ranker.scores(heads)
+            new = [k for k in todo if k not in ranked]
+            ranked.update(zip(new, ranker.scores([tiles[k].grasps[given[k]] for k in new])))
+            head_scores = [ranked[k] for k in todo]
             pick = int(np.argmax([static.discounted(g, s) for g, s in zip(heads, head_scores)]))
             k, g, score = todo[pick], heads[pick], float(head_scores[pick])
             given[k] += 1
+            del ranked[k]
             skipped = book.covers(g.point) or queue.near_failure(g, cover.skip_failure_m)
             if not skipped and static.spent(g, score):
                 log.skipped_static_region += 1
@@ -226,11 +230,12 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
             last = log.coverage_new_part_at[-1] if log.coverage_new_part_at else 0
             if cover.patience and log.coverage_tried - last >= cover.patience:
                 return StopReason.COVERAGE_PATIENCE
-            stop_below = cover.min_score if log.new_part_at else min(cover.min_score, cover.min_score_no_part)
-            if tiles[k].calibrated and score < stop_below:  # the best grasp left: the rest score lower
+            # the best grasp left: the rest score lower
+            if tiles[k].calibrated and score < cover.stop_score(bool(log.new_part_at)):
                 return StopReason.COVERAGE_SCORE
             log.coverage_tried += 1
             log.coverage_scores.append(score)
+            ranked.clear()  # the try teaches the ranker
             if attempt(g):
                 log.coverage_parts += 1
                 log.coverage_new_part_at.append(log.coverage_tried)
