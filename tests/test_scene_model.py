@@ -176,6 +176,13 @@ def test_tall_door_seen_in_two_crops_merges_but_stacked_doors_and_drawers_do_not
     assert find_same_part(fitted, [above], cfg) is None
     fitted.source, fitted.axis = "network", np.array([0.7, 0.7, 0.0]) / np.sqrt(0.98)
     assert find_same_part(fitted, [above], cfg) == 0
+    # a fitted drawer lying mostly on a fitted flap's (noisy, too large) segment is another part;
+    # unfitted, it is the same
+    flap, under = front(0.0, 0.8, 9), front(0.0, 0.25, 10, "prismatic")
+    flap.axis = np.array([0.0, 1.0, 0.0])
+    assert find_same_part(under, [flap], cfg) is None
+    under.source = "network"
+    assert find_same_part(under, [flap], cfg) == 0
 
 
 def test_spread_order_takes_every_cells_best_first():
