@@ -58,6 +58,7 @@ def analyse_scene(scene_dir: str) -> dict:
         load_affordance,
         load_estimator,
         load_verifier,
+        scene_explore,
         scene_hotspots,
         scene_ranker,
         scene_regions,
@@ -77,8 +78,8 @@ def analyse_scene(scene_dir: str) -> dict:
         regions = scene_regions(scan, cfg)
         tiles = scene_tiles(scan, scores, cfg, verifier, ranker, regions) or []
         robot = _TracingRobot(sim)
-        parts, log = explore_hotspots(robot, hotspots, load_estimator(cfg), cfg.explore, False, tiles, ranker,
-                                      regions)
+        parts, log = explore_hotspots(robot, hotspots, load_estimator(cfg), scene_explore(scan, cfg), False, tiles,
+                                      ranker, regions)
         joints = sim.world.joints
     tries = [{"point": e["points"][0], "moved": np.max([np.abs(d) for _, d in e["pulls"]], axis=0)}
              for e in robot.episodes if e["pulls"]]

@@ -103,10 +103,9 @@ def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless
         if rec is None or rec.get("digest") != noiseless_digest:
             left.append(job)
             continue
-        scored = {k: v for k, v in rec.items() if k not in ("variant", "scene", "digest")}
-        atomic_write_json(out_file, {"condition": condition, "digest": noiseless_digest,
-                                     "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
-                                     **scored, "from": str(source)})
+        scored = {k: v for k, v in rec.items() if k != "variant"}
+        atomic_write_json(out_file, {**scored, "condition": condition, "digest": noiseless_digest,
+                                     "scene": f"{Path(scene).parent.name}/{Path(scene).name}", "from": str(source)})
     return left
 
 

@@ -51,3 +51,14 @@ def test_a_noisy_scan_is_projected_onto_its_faces():
 def test_smoothing_can_be_turned_off():
     scan, _ = _front(np.random.default_rng(2), 0.004)
     assert smooth_scan(scan, replace(SmoothConfig(), enabled=False)) is scan
+
+
+def test_the_coverage_phase_stops_at_a_lower_score_on_a_smoothed_scan_only():
+    from houseditto.pipeline.system import SystemConfig, scene_explore
+
+    cfg = SystemConfig()
+    exact, _ = _front(np.random.default_rng(3), 0.0)
+    assert scene_explore(smooth_scan(exact), cfg) is cfg.explore
+    rough = scene_explore(smooth_scan(_front(np.random.default_rng(4), 0.004)[0]), cfg).coverage
+    assert rough.min_score == cfg.explore.coverage.min_score_rough < cfg.explore.coverage.min_score
+    assert rough.stop_score(True) == rough.stop_score(False) == rough.min_score_rough

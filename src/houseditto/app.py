@@ -27,6 +27,7 @@ from houseditto.pipeline.system import (
     load_affordance,
     load_estimator,
     load_verifier,
+    scene_explore,
     scene_hotspots,
     scene_ranker,
     scene_regions,
@@ -81,7 +82,8 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
         ranker = scene_ranker(scan, cfg, verifier)
         regions = scene_regions(scan, cfg)
         tiles = scene_tiles(scan, scores, cfg, verifier, ranker, regions)
-        parts, log = explore_hotspots(robot, hotspots, estimator, cfg.explore, progress, tiles, ranker, regions)
+        parts, log = explore_hotspots(robot, hotspots, estimator, scene_explore(scan, cfg), progress, tiles, ranker,
+                                      regions)
         timings["interaction_s"] = time.perf_counter() - t
     group_objects(parts, cfg.object_gap_m)
     keep = static_points(scan, parts, cfg.static_margin_m)

@@ -85,14 +85,14 @@ def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifie
     hotspots that pulled)."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
-    from houseditto.pipeline.system import load_estimator, scene_ranker, scene_regions, scene_tiles
+    from houseditto.pipeline.system import load_estimator, scene_explore, scene_ranker, scene_regions, scene_tiles
 
     robot = RecordingRobot(sim)
     ranker = scene_ranker(scan, cfg.system, verifier)
     regions = scene_regions(scan, cfg.system)
     tiles = scene_tiles(scan, scores, cfg.system, verifier, ranker, regions)
-    parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)), cfg.system.explore,
-                                  tiles=tiles, ranker=ranker, regions=regions)
+    parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)),
+                                  scene_explore(scan, cfg.system), tiles=tiles, ranker=ranker, regions=regions)
     sim.reset()
     episodes = [e for e in robot.episodes if e["pulls"]]
     match = match_scene(parts, scan.xyz, scan.truth)
@@ -137,6 +137,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     """Everything the tables need from one scene (see module docstring), without provenance."""
     from houseditto.assets.scene_spec import load_scene
     from houseditto.models.verifier import HotspotVerifier
+    from houseditto.pipeline.smoothing import smooth_scan
     from houseditto.pipeline.system import load_verifier
     from houseditto.sim.camera import noise_model
     from houseditto.sim.robot import SimRobot
@@ -145,7 +146,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     t0 = time.perf_counter()
     scene = load_scene(scene_path)
     with SimRobot(scene, s.scan, s.observe, noise=noise_model(s.noise), seed=s.seed) as sim:
-        scan = sim.scan()
+        scan = smooth_scan(sim.scan(), s.smooth, s.scan)  # as `houseditto run` does (an exact scan is left as it is)
         joints, q_scan = sim.world.joints, sim.world.joint_positions()
         verifier = load_verifier(s)
         lists, scores = _hotspots(scan, s.affordance_weights, cfg, {OURS: verifier})

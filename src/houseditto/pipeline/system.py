@@ -136,6 +136,15 @@ def static_points(scan, parts, margin_m: float) -> np.ndarray:
     return ~near_segments(scan.xyz, parts, margin_m)
 
 
+def scene_explore(scan, cfg: SystemConfig) -> ExploreConfig:
+    """The loop's settings for ``scan``: ``cfg.explore``, with the coverage phase's ``min_score`` its
+    ``min_score_rough`` when the scan was smoothed (a noisy sensor)."""
+    cover = cfg.explore.coverage
+    if "smoothed" not in scan.meta:
+        return cfg.explore
+    return replace(cfg.explore, coverage=replace(cover, min_score=cover.min_score_rough))
+
+
 def scene_regions(scan, cfg: SystemConfig):
     """The planar regions of ``scan`` (:func:`~houseditto.pipeline.loop.coverage.scan_regions`) that
     the coverage phase tiles and the loop's static-region memory uses; None when neither is on."""

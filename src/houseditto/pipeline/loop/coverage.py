@@ -82,6 +82,13 @@ class CoverageConfig:
     been right once, and a small cabinet whose hotspot phase found nothing (validation source
     scene_00: its part at a grasp scored 0.20, after two scored 0.58 and 0.53 had failed) would
     otherwise be left with nothing found."""
+    min_score_rough: float = 0.05
+    """``min_score`` on a rough scan (one the smoothing stage smoothed: a noisy sensor), whose grasps
+    the verifier, trained on exact renders, scores lower (the first coverage grasp of validation
+    source scenes 03, 04, 06 and 08 at 0.51–0.73 at ``depth-5mm``, 0.64–0.95 noiseless). Replayed on
+    that source's ``depth-5mm`` runs with no stop rule (``benchmarks/stop_rules.py``): at 0.25 the
+    phase keeps discovery recall 0.651 at 4.32 tries per true part, at 0.05 0.723 at 5.27, run to
+    its end 0.723 at 5.53."""
     verifier_prior: bool = True
     """With a verifier, every grasp is scored by it (the probability that pulling there moves a part)
     and the tiles go in order of their best grasp; off, or without one, the map's score."""
