@@ -201,6 +201,25 @@ def test_without_an_accepted_fit_a_part_keeps_its_unaccepted_fit_over_a_later_ne
     assert np.rad2deg(axis_angle_error(part_from_rounds([guessed], 0, cfg).axis, guessed.estimate.axis)) < 1e-6
 
 
+def test_a_refinement_round_fitted_with_another_joint_type_does_not_change_the_parts_joint():
+    """A door opened 0.9 rad about its hinge, then a refinement round read as a 0.22 m slide: the
+    part stays a door on the first fit's hinge, its range the door's alone."""
+    from houseditto.pipeline.loop.rounds import Round, part_from_rounds
+    from houseditto.robot import Interaction
+    from houseditto.types import JointEstimate
+
+    rng = np.random.default_rng(1)
+    xyz = np.c_[np.zeros(200), rng.uniform(0, 0.5, 200), rng.uniform(0, 0.7, 200)]  # a door front, x = 0
+    mask = np.ones(len(xyz), bool)
+    seen = Interaction.of_arrays(xyz, np.zeros_like(xyz), xyz, np.zeros_like(xyz), xyz[0], xyz[0])
+    door = JointEstimate("revolute", np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.5, 0.0]), 0.9, mask, mask,
+                         "geometry", 1.0)
+    slide = JointEstimate("prismatic", np.array([1.0, 0.0, 0.0]), np.zeros(3), 0.22, mask, mask, "geometry", 1.0)
+    part = part_from_rounds([Round(door, seen, None), Round(slide, seen, None)], 0, ExploreConfig())
+    assert part.joint_type == "revolute" and np.rad2deg(axis_angle_error(part.axis, door.axis)) < 1e-6
+    assert part.range == (0.0, 0.9)
+
+
 def test_a_part_merged_from_three_looks_takes_the_consensus_of_their_fits():
     """A tall door found three times (pulled at three heights): the first look's fit is 16° off, the
     others agree within a degree; merged, the part's hinge is theirs, not the first look's."""

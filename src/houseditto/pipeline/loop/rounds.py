@@ -95,23 +95,28 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
 def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
                      at_limit: bool = False) -> DiscoveredPart | None:
     """The part the ``rounds`` (first one first) moved: its segment is what the first estimate calls
-    mobile in the first before cloud, its joint the consensus of the accepted fits, else of the
-    unaccepted ones (module docstring), its range every round's motion expressed along the final
-    axis, and its opened points what the last estimate calls mobile in the last after cloud. None
-    when the segment has fewer than ``min_mobile_points`` points (nothing seen moved where the
-    contact was: no part to report)."""
+    mobile in the first before cloud, its joint the consensus of the accepted fits of the first
+    accepted fit's type, else of the unaccepted ones (module docstring), its range the motion of every
+    round of the final type expressed along the final axis (a refinement round fitted with another
+    type moved something else or was misread: a base cabinet door of val apartment 3 opened 51°,
+    then read as sliding 22 cm at ``depth-2mm``, and the tie went to the later round), and its
+    opened points what the last estimate calls mobile in the last after cloud. None when the segment
+    has fewer than ``min_mobile_points`` points (nothing seen moved where the contact was: no part
+    to report)."""
     first = rounds[0]
     segment = mobile_segment(first.estimate, first.interaction.before.cloud.xyz, first.interaction.contact_before, cfg)
     if len(segment) < cfg.min_mobile_points:
         return None
     centre = segment.mean(axis=0).astype(np.float64)
     fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY]
+    fitted = [e for e in fitted if e.joint_type == fitted[0].joint_type]  # a joint has one type: the first fit's
     unaccepted = [r.estimate for r in rounds if r.estimate.source == JointSource.UNACCEPTED_FIT]
     if fitted:
         final = consensus_round(fitted, centre, cfg, unaccepted)
     else:
         final = consensus_round(unaccepted, centre, cfg) if unaccepted else rounds[-1].estimate
-    total = sum(r.estimate.state * np.sign(np.dot(r.estimate.axis, final.axis) + 1e-12) for r in rounds)
+    total = sum(r.estimate.state * np.sign(np.dot(r.estimate.axis, final.axis) + 1e-12) for r in rounds
+                if r.estimate.joint_type == final.joint_type)
     pivot = closest_point_on_line(centre, final.pivot, final.axis) if final.joint_type == REVOLUTE else centre
     lo, hi = sorted((0.0, float(total)))
     last = rounds[-1]
