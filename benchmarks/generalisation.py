@@ -46,7 +46,8 @@ def _variants() -> dict[str, SystemConfig]:
         "default": base,
         "no-adaptation": replace(base, explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
-        "skip-near-2cm": replace(base, explore=replace(ex, skip_near_part_m=0.02)),
+        "skip-near-4cm": replace(base, explore=replace(ex, skip_near_part_m=0.04)),
+        "skip-near-1.5cm": replace(base, explore=replace(ex, skip_near_part_m=0.015)),
         "no-deferred": replace(base, explore=replace(ex, max_deferred_tries=0)),
         "no-static-regions": replace(base, explore=replace(ex, static_regions=replace(ex.static_regions,
                                                                                       enabled=False))),
@@ -73,8 +74,9 @@ def _variants() -> dict[str, SystemConfig]:
 
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
-``no-coverage``: without the coverage phase; ``skip-near-2cm``: a grasp is skipped within 2 cm
-of a found part's segment, not 4 cm; ``no-deferred``: no hotspot deferred near a failure is tried
+``no-coverage``: without the coverage phase; ``skip-near-4cm``, ``skip-near-1.5cm``: a grasp is
+skipped within 4 cm (the setting before 2026-12-24) or 1.5 cm of a found part's segment, not 2 cm;
+``no-deferred``: no hotspot deferred near a failure is tried
 (the hotspot phase ends with the fresh ones); ``no-static-regions``: without the static-plane
 memory (the release's loop); ``static-regions-hard``: one failure rules a plane out (``failure_rate``
 0: every other candidate on it skipped, however sure the verifier); ``observe-240x180``: the close look's

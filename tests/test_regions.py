@@ -63,6 +63,29 @@ def test_a_failure_discounts_its_region_unless_a_pull_there_moved_a_part(regions
     assert not off.spent(doubted)
 
 
+def test_a_try_speaks_only_for_the_candidates_of_its_region_that_face_its_way():
+    """One region round a rounded corner (a smoothed scan's fridge: door front facing +x, side panel
+    facing +y): the door's success does not spare the side, and the side's failures do not discount the door."""
+    from houseditto.pipeline.hotspots import Hotspot
+    from houseditto.pipeline.loop.coverage import PlanarRegions
+
+    front = _plane_x(0.0, (0.0, 0.5), (0.2, 0.8))
+    side = front[:, [1, 0, 2]] + np.array([0.0, 0.5, 0.0])  # the plane y = 0.5 over x in [0, 0.5)
+    xyz = np.concatenate([front, side])
+    normals = np.concatenate([np.tile(FACING, (len(front), 1)), np.tile([0.0, 1.0, 0.0], (len(side), 1))])
+    memory = RegionMemory(PlanarRegions(xyz, normals, np.zeros(len(xyz), int)))
+
+    def on_side(x, z, score=0.9):
+        return Hotspot(np.array([x, 0.5, z]), np.array([0.0, 1.0, 0.0]), score, 0)
+
+    door, panel = _hotspot(0.2, 0.5, 0.3, x=0.0), on_side(0.2, 0.5, 0.3)
+    assert memory.region_of(door) == memory.region_of(panel) == 0
+    memory.record(_hotspot(0.3, 0.6, x=0.0), moved=True)  # the door opened
+    memory.record(on_side(0.1, 0.3), moved=False)  # the side panel did not
+    assert memory.spent(panel) and not memory.spent(door) and memory.discounted(door, 0.3) == 0.3
+    assert memory.static_regions == 0  # a try on the region moved a part
+
+
 def test_the_loop_skips_the_rest_of_a_static_wall_and_reaches_the_door(regions):
     # no room below 0.1 m (says nothing of the wall), then three doubtful wall hotspots, the door last
     hotspots = [_hotspot(-0.4, 0.05, 0.5, x=0.0), _hotspot(-0.4, 0.6, 0.4, x=0.0), _hotspot(1.2, 0.6, 0.35, x=0.0),

@@ -44,8 +44,13 @@ class ExploreConfig:
     settle_normal_m: float = 0.05
     """A settled hotspot's normal: the close look's points within this radius of it (m), by PCA,
     pointing the scan normal's way."""
-    skip_near_part_m: float = 0.04
-    """A hotspot within this distance of a found part's segment is skipped (m)."""
+    skip_near_part_m: float = 0.02
+    """A hotspot (or coverage grasp) within this distance of a found part's segment is skipped (m).
+    On the validation source, of the candidates skipped with 4 cm, 98% of those within 1.5 cm of a
+    segment lay on that part, but of those 1.5–4 cm away only 9 of 35: 15 lay on a neighbouring
+    part, beside a strip of it the found part's segment had taken in (a drawer pulled out hides the
+    top of the one below; its place, unseen, is not evidence that it stayed). 2 cm: 84 of 94 parts
+    in 278 tries (83 in 269 with 4 cm), val apartments 0–3 125 of 134 in 420 tries (125 in 414)."""
     merge_overlap: float = 0.3
     """Fraction of a new part's segment lying on a found part (within ``changed_m``) that makes them one."""
     merge_overlap_same_joint: float = 0.1

@@ -206,8 +206,8 @@ def _cover(tiles: list[Tile], book: PartBook, queue: HotspotQueue, static: Regio
         todo = [k for k in range(len(tiles)) if given[k] < len(tiles[k].grasps)]
         while todo:
             heads = [tiles[k].grasps[given[k]] for k in todo]
-            new = [k for k in todo if k not in ranked]
-            ranked.update(zip(new, ranker.scores([tiles[k].grasps[given[k]] for k in new])))
+            unranked = [(k, g) for k, g in zip(todo, heads) if k not in ranked]
+            ranked.update(zip((k for k, _ in unranked), ranker.scores([g for _, g in unranked])))
             head_scores = [ranked[k] for k in todo]
             pick = int(np.argmax([static.discounted(g, s) for g, s in zip(heads, head_scores)]))
             k, g, score = todo[pick], heads[pick], float(head_scores[pick])

@@ -16,11 +16,16 @@ that pulling there moves a part) becomes, after ``k`` such failures on its regio
 is sure of (0.9) is still tried, one it doubts (0.3) is not. A region where some try moved a part is
 never discounted (a row of coplanar fronts is one region), and a try that could not grasp (no room
 for the gripper) says nothing about the surface.
+
+A try speaks only for the candidates of its region that face its way (normals within ``facing_deg``):
+a region grows by neighbours whose normals agree, so on a smoothed (noisy) scan, whose corners are
+rounded, one region can run from a fridge's door round the corner onto its side panel; the door's
+success then spared every candidate on the side. On a flat region all candidates face one way and
+nothing changes.
 """
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +53,10 @@ class RegionConfig:
     min_voxels: int = 12
     """... in a region of at least this many voxels (smaller ones are creases, handles and strips of
     edge, not panels)."""
+    facing_deg: float = 60.0
+    """A try speaks for the candidates of its region whose normals are within this angle of its own
+    (degrees; module docstring): a panel round a corner faces 90° away, while a smoothed scan's
+    normals on one front scatter by tens of degrees."""
 
 
 class RegionMemory:
@@ -60,9 +69,9 @@ class RegionMemory:
         self.cfg = cfg
         self.regions = regions if cfg.enabled else None
         self.tree = cKDTree(self.regions.xyz) if self.regions is not None and len(self.regions.xyz) else None
-        self.failures: Counter = Counter()
-        self.moved: Counter = Counter()
+        self._tries: dict[int, list[tuple[np.ndarray, bool]]] = {}  # region → (normal, moved) per try
         self._cos = np.cos(np.deg2rad(cfg.snap_deg))
+        self._facing_cos = np.cos(np.deg2rad(cfg.facing_deg))
         self._labels: dict[bytes, int] = {}
 
     def region_of(self, h: Hotspot) -> int:
@@ -80,9 +89,14 @@ class RegionMemory:
         return self._labels[key]
 
     def failures_under(self, h: Hotspot) -> int:
-        """Tries that moved nothing on ``h``'s region, none there having moved a part (0 off every region)."""
+        """Tries that moved nothing on ``h``'s region facing ``h``'s way, none of those there having
+        moved a part (0 off every region; module docstring)."""
         label = self.region_of(h)
-        return 0 if label < 0 or self.moved[label] else self.failures[label]
+        if label < 0:
+            return 0
+        normal = np.asarray(h.normal, np.float64)
+        facing = [moved for n, moved in self._tries.get(label, ()) if float(n @ normal) >= self._facing_cos]
+        return 0 if any(facing) else len(facing)
 
     def discounted(self, h: Hotspot, score: float) -> float:
         """``score`` of ``h`` discounted by the failures on its region (module docstring)."""
@@ -101,9 +115,9 @@ class RegionMemory:
         """Record a try at ``h`` that grasped: whether its pulls moved a part."""
         label = self.region_of(h)
         if label >= 0:
-            (self.moved if moved else self.failures)[label] += 1
+            self._tries.setdefault(label, []).append((np.asarray(h.normal, np.float64), bool(moved)))
 
     @property
     def static_regions(self) -> int:
         """Regions where tries moved nothing and none moved a part."""
-        return sum(1 for r, n in self.failures.items() if n and not self.moved[r])
+        return sum(1 for tries in self._tries.values() if not any(moved for _, moved in tries))
