@@ -100,16 +100,19 @@ class RegionMemory:
 
     def discounted(self, h: Hotspot, score: float) -> float:
         """``score`` of ``h`` discounted by the failures on its region (module docstring)."""
-        k = self.failures_under(h)
-        if not k:
-            return float(score)
-        kept = float(score) * self.cfg.failure_rate ** k
-        return kept / max(kept + 1.0 - float(score), 1e-12)
+        return self._after_failures(float(score), self.failures_under(h))
 
     def spent(self, h: Hotspot, score: float | None = None) -> bool:
         """Whether ``h`` (its ``score``; default its own) is skipped: discounted below ``min_score``."""
         k = self.failures_under(h)
-        return k > 0 and self.discounted(h, h.score if score is None else score) < self.cfg.min_score
+        return k > 0 and self._after_failures(float(h.score if score is None else score), k) < self.cfg.min_score
+
+    def _after_failures(self, score: float, k: int) -> float:
+        """Bayes' rule: ``score`` after ``k`` failures on its region (module docstring)."""
+        if not k:
+            return score
+        kept = score * self.cfg.failure_rate ** k
+        return kept / max(kept + 1.0 - score, 1e-12)
 
     def record(self, h: Hotspot, moved: bool) -> None:
         """Record a try at ``h`` that grasped: whether its pulls moved a part."""
