@@ -90,3 +90,38 @@ def test_a_noisy_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_
     surface = cKDTree(exact.xyz)
     error = {name: np.median(surface.query(c.xyz)[0]) for name, c in (("close", noisy), ("ring", ring_only))}
     assert error["close"] < 0.7 * error["ring"], error
+
+
+def test_fusion_keeps_each_surface_as_its_nearest_eye_saw_it():
+    """A 1 m square seen from 1 m (σ 2 mm along the rays) and from 4 m (σ 3 cm), and a face beside
+    it only the far eye sees: fused nearest first, the square is the near view's (every point within
+    1 cm of it; first-point-per-voxel fusion of the same views leaves a third of them farther) and the
+    far-only face is kept whole."""
+    from houseditto.sim.camera import fuse, voxel_downsample
+    from houseditto.sim.sensing import fuse_nearest_first
+    from houseditto.types import PointCloud
+
+    rng = np.random.default_rng(0)
+    g = np.arange(-0.5, 0.5, 0.005)
+    square = np.c_[np.stack(np.meshgrid(g, g), -1).reshape(-1, 2), np.zeros(len(g) ** 2)]
+    side = square[(square[:, 0] < -0.3)] * [0.5, 1, 0] + [2.0, 0, 0]  # a 0.1 x 1 m face at x = 2
+
+    def view(points, eye, sigma):
+        ray = points - eye
+        ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+        xyz = points + ray * rng.normal(0.0, sigma, (len(points), 1))
+        return PointCloud(xyz, np.zeros_like(xyz))
+
+    near_eye, far_eye = np.array([0.0, 0.0, 1.0]), np.array([0.5, 0.0, 4.0])
+    views = [view(square, far_eye, 0.03), view(np.vstack([square, side]), far_eye, 0.03),
+             view(square, near_eye, 0.002)]
+    cfg = ScanConfig(voxel_m=0.025)
+    fused = fuse_nearest_first(views, [far_eye, far_eye, near_eye], cfg)
+    plain = fuse(views, cfg.voxel_m)
+    on_square = lambda c: c.xyz[c.xyz[:, 0] < 1.0]  # noqa: E731
+    assert np.mean(np.abs(on_square(fused)[:, 2]) > 0.01) < 0.01
+    assert np.mean(np.abs(on_square(plain)[:, 2]) > 0.01) > 0.3
+    far_only = fused.xyz[fused.xyz[:, 0] > 1.5]
+    assert len(far_only) >= 0.9 * len(voxel_downsample(PointCloud(side, np.zeros_like(side)), cfg.voxel_m))
+    keys = np.floor(fused.xyz / cfg.voxel_m).astype(np.int64)
+    assert len(np.unique(keys, axis=0)) == len(fused)

@@ -182,16 +182,21 @@ def voxel_downsample(cloud: PointCloud, voxel_m: float = VOXEL_SIZE_M) -> PointC
     """
     if len(cloud) == 0:
         return cloud
-    keys = np.floor(cloud.xyz / voxel_m).astype(np.int64)
+    return cloud.subset(voxel_firsts(cloud.xyz, voxel_m))
+
+
+def voxel_firsts(xyz: np.ndarray, voxel_m: float) -> np.ndarray:
+    """Indices (ascending) of the first point of each ``voxel_m`` cube among ``xyz`` (N ≥ 1, 3)."""
+    keys = np.floor(xyz / voxel_m).astype(np.int64)
     keys -= keys.min(axis=0)
     dims = keys.max(axis=0) + 1
     flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]
     _, first = np.unique(flat, return_index=True)
-    return cloud.subset(np.sort(first))
+    return np.sort(first)
 
 
-def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
-    """Concatenate world-frame clouds and voxel-downsample them."""
+def concatenate(clouds: list[PointCloud]) -> PointCloud:
+    """World-frame clouds as one, in order (an empty cloud when none holds a point)."""
     clouds = [c for c in clouds if len(c)]
     if not clouds:
         return PointCloud(np.zeros((0, 3)), np.zeros((0, 3)), PointTruth(np.zeros(0, np.int32),
@@ -202,4 +207,9 @@ def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
     if all(c.truth is not None for c in clouds):
         truth = PointTruth(np.concatenate([c.truth.object_index for c in clouds]),
                            np.concatenate([c.truth.part_index for c in clouds]), clouds[0].truth.joints)
-    return voxel_downsample(PointCloud(xyz, rgb, truth), voxel_m)
+    return PointCloud(xyz, rgb, truth)
+
+
+def fuse(clouds: list[PointCloud], voxel_m: float = VOXEL_SIZE_M) -> PointCloud:
+    """Concatenate world-frame clouds and voxel-downsample them."""
+    return voxel_downsample(concatenate(clouds), voxel_m)

@@ -9,9 +9,10 @@ two heights looking in and, when the survey is rough (a noisy sensor: ``close_ro
 *close* eyes placed from what the survey saw: a grid like a room's (``close_stride_m`` apart,
 ``height_m`` above the survey's floor, ``yaws`` each) over the seen objects' footprint widened by
 ``close_margin_m``, each eye at least ``close_clearance_m`` from any seen object. That scan is fused
-from the close views, filled by the survey's points where no close view saw a surface within
-``fill_m``: a depth camera's error grows with range², and the ring stands 4-6 m from the middle of a
-large scene.
+from the close views and the survey's nearest first (:func:`fuse_nearest_first`): a depth camera's
+error grows with range², the ring stands 4-6 m from the middle of a large scene, and a close eye
+sees far surfaces too, so a surface is kept as its nearest eye saw it, and a farther view's points
+only fill what the nearer eyes missed.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 
 from houseditto.conventions import VOXEL_SIZE_M, unit
 from houseditto.geometry import roughness
-from houseditto.sim.camera import Camera, SensorNoise, capture, fuse
+from houseditto.sim.camera import Camera, SensorNoise, capture, fuse, voxel_downsample, voxel_firsts
 from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
 
 
@@ -50,8 +51,17 @@ class ScanConfig:
     """Depth frames averaged per view by the camera at rest (:func:`~houseditto.sim.camera.capture`;
     0.27 s at 30 fps): independent depth noise shrinks by √frames. No effect on exact renders."""
     fill_m: float = 0.1
-    """Scenes without rooms: survey points farther than this (m) from every close point fill what the
-    close views missed (a face no close eye sees); nearer ones are the same surfaces, seen from farther."""
+    """Scenes without rooms, with the close pass: a point seen from farther than a surface's nearest
+    eye is the same surface, seen worse, when a nearer eye's point lies within this (m) of it along its
+    own ray (:func:`fuse_nearest_first`): it is dropped; farther from every such point, it fills what
+    the nearer eyes missed (a face no close eye sees)."""
+    ray_radius_m: float = 0.025
+    """... and within this (m) of that ray (a far view's pixel at 4 m; a depth camera errs along its
+    rays, so a wider ball would also take the side faces a nearer eye missed beside its surface)."""
+    range_ratio: float = 1.25
+    """:func:`fuse_nearest_first` takes the points in rounds of range to their eye, each round reaching
+    this many times farther than the last (a depth camera's error grows with range², so a round's
+    points err up to 1.6 times as much as its nearest)."""
     close_roughness_m: float = 0.002
     """Scenes without rooms: the close pass is taken when the survey's roughness
     (:func:`~houseditto.geometry.roughness`) exceeds this (m): smoother, the far views are as good as near ones
@@ -193,19 +203,61 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
         rough = roughness(survey.xyz, cfg.roughness_neighbours, cfg.roughness_samples) > cfg.close_roughness_m
         close = close_viewpoints(survey.xyz, cfg) if rough else []
         if close:
-            views = [capture(world, c, noise, rng, cfg.frames)
-                     for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
-            near = fuse(views, cfg.voxel_m)
-            from scipy.spatial import cKDTree
-
-            gaps = cKDTree(near.xyz).query(survey.xyz, distance_upper_bound=cfg.fill_m)[0] > cfg.fill_m
-            views = [near, survey.subset(np.flatnonzero(gaps))]
+            views += [capture(world, c, noise, rng, cfg.frames)
+                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
             cams, renders = cams + close, renders + len(close)
+            views = [fuse_nearest_first(views, [c.eye for c in cams], cfg)]
     fused = fuse(views, cfg.voxel_m)
     meta = {"viewpoints": [list(c.eye) for c in cams], "voxel_m": cfg.voxel_m, "renders": renders,
             "resolution": [cfg.width, cfg.height], "noise": None if noise is None else vars(noise),
             "scene": world.scene.name}
     return ScenePointCloud(fused.xyz, fused.rgb, fused.truth, meta)
+
+
+def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> PointCloud:
+    """One voxel-downsampled cloud of ``views`` (world frame) seen from ``eyes`` (one (3,) m each)
+    that keeps every surface as its nearest eye saw it (a depth camera's error grows with range²).
+
+    The points go in rounds of range to their eye (each round ``range_ratio`` times farther than the
+    last; every view first thinned to ``voxel_m``). A round's points, thinned to ``voxel_m`` (the
+    nearest point of each voxel), are dropped
+    where a point kept from the nearer rounds lies within ``ray_radius_m`` of their ray and within
+    ``fill_m`` of them along it: the same surface, seen worse; the rest join the cloud (a face no
+    nearer eye saw)."""
+    from scipy.spatial import cKDTree
+
+    from houseditto.sim.camera import concatenate
+
+    views = [v.subset(voxel_firsts(v.xyz, cfg.voxel_m)) if len(v) else v for v in views]
+    cloud = concatenate(views)
+    if len(cloud) == 0:
+        return cloud
+    eye = np.concatenate([np.repeat(np.asarray(e, np.float64)[None], len(v), axis=0)
+                          for v, e in zip(views, eyes) if len(v)])
+    ray = cloud.xyz.astype(np.float64) - eye
+    reach = np.maximum(np.linalg.norm(ray, axis=1), 1e-6)
+    ray /= reach[:, None]
+    order = np.argsort(reach, kind="stable")
+    rounds = np.floor(np.log(reach[order] / reach[order[0]]) / np.log(cfg.range_ratio)).astype(int)
+    steps = np.arange(-cfg.fill_m, cfg.fill_m + 1e-9, cfg.ray_radius_m)
+    steps = steps[np.argsort(np.abs(steps), kind="stable")]  # the surface itself first: most stop there
+    kept: list[np.ndarray] = []
+    for r in np.unique(rounds):
+        idx = order[rounds == r]
+        idx = idx[voxel_firsts(cloud.xyz[idx], cfg.voxel_m)]
+        if kept:
+            tree = cKDTree(cloud.xyz[np.concatenate(kept)])
+            gap = tree.query(cloud.xyz[idx], distance_upper_bound=cfg.fill_m + cfg.ray_radius_m)[0]
+            same = gap <= cfg.ray_radius_m  # on a kept surface
+            todo = np.flatnonzero(np.isfinite(gap) & ~same)  # farther from every kept point: a new face
+            for t in steps[1:]:
+                at = idx[todo]
+                hit = np.isfinite(tree.query(cloud.xyz[at] + t * ray[at], distance_upper_bound=cfg.ray_radius_m)[0])
+                same[todo[hit]] = True
+                todo = todo[~hit]
+            idx = idx[~same]
+        kept.append(idx)
+    return voxel_downsample(cloud.subset(np.concatenate(kept)), cfg.voxel_m)
 
 
 def observation_cameras(centre, normal, cfg: ObserveConfig = ObserveConfig()) -> list[Camera]:
