@@ -15,7 +15,10 @@ table). Jobs run scene by scene, every condition of a scene before the next scen
 part-way leaves whole scenes to compare at equal N. ``--noiseless-records DIR``: the noiseless
 condition of a scene is taken from ``DIR/<scene folder name>.json``, a record of
 ``benchmarks/generalisation.py``'s default variant (the same loop, scored the same way), when its
-digest is the noiseless condition's — the same run, not repeated.
+digest is the noiseless condition's — the same run, not repeated. ``--seed N``: the noisy
+conditions' sensor (and the estimators' sampling) seeded with N, not the shipped 0 — the noise is drawn
+along the sequence of renders, so the runs of two codes are not paired, and a change is measured over
+several seeds (each in its own ``--out``; ``--report-only`` with the same ``--seed``).
 
 Numbers per condition, pooled over scenes (95% bootstrap intervals over scenes): *parts found* = true
 movable parts matched / true parts, and as a fraction of the noiseless run's; revolute and prismatic
@@ -58,34 +61,38 @@ def _slug(name: str) -> str:
     return "".join(c if c.isalnum() else "-" for c in name).strip("-")
 
 
-def _config(condition: str):
+def _config(condition: str, seed: int = 0):
+    """The shipped system with the condition's sensor model; a noisy condition's sensor (and the
+    estimators' sampling) seeded with ``seed`` (the noiseless one always with the shipped seed: its
+    runs are the generalisation records')."""
     from dataclasses import replace
 
     from houseditto.app import DEFAULT
 
-    return replace(DEFAULT, noise=CONDITIONS[condition])
+    noise = CONDITIONS[condition]
+    return replace(DEFAULT, noise=noise, seed=seed if noise else DEFAULT.seed)
 
 
-def digest(condition: str) -> str:
+def digest(condition: str, seed: int = 0) -> str:
     """The config digest (settings, weights by content, the package's code) of the shipped system with
-    the condition's sensor model."""
+    the condition's sensor model (and ``seed``, :func:`_config`)."""
     from houseditto.eval.provenance import config_digest
 
-    return config_digest(_config(condition))
+    return config_digest(_config(condition, seed))
 
 
-def run_one(job: tuple[str, str, str]) -> str:
-    """Worker: one (condition, scene folder, output file); returns a one-line summary."""
+def run_one(job: tuple[str, str, str, int]) -> str:
+    """Worker: one (condition, scene folder, output file, sensor seed); returns a one-line summary."""
     import tempfile
 
     from houseditto.app import run_scene
     from houseditto.threads import limit_threads
 
     limit_threads(1)
-    condition, scene, out_file = job
-    stamp = digest(condition)  # of the code this process loaded, read before the run (not after it)
+    condition, scene, out_file, seed = job
+    stamp = digest(condition, seed)  # of the code this process loaded, read before the run (not after it)
     with tempfile.TemporaryDirectory() as tmp:
-        summary = run_scene(scene, tmp, _config(condition), progress=False)
+        summary = run_scene(scene, tmp, _config(condition, seed), progress=False)
     record = {"condition": condition, "digest": stamp, "scene": f"{Path(scene).parent.name}/{Path(scene).name}",
               **run_record(summary)}
     atomic_write_json(out_file, record)
@@ -97,7 +104,7 @@ def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless
     docstring); returns the jobs left to run."""
     left = []
     for job in jobs:
-        condition, scene, out_file = job
+        condition, scene, out_file = job[:3]
         source = next((f for f in (Path(d) / f"{Path(scene).name}.json" for d in dirs) if f.is_file()), None)
         rec = json.loads(source.read_text()) if source and not CONDITIONS[condition] else None
         if rec is None or rec.get("digest") != noiseless_digest:
@@ -109,9 +116,10 @@ def reuse_noiseless(jobs: list[tuple[str, str, str]], dirs: list[str], noiseless
     return left
 
 
-def report(out: Path) -> str:
-    """The table from ``out/scenes/*/*.json`` at equal N (the scenes every condition ran)."""
-    found = {c: current_records(out / "scenes" / _slug(c), digest(c)) for c in CONDITIONS}
+def report(out: Path, seed: int = 0) -> str:
+    """The table from ``out/scenes/*/*.json`` at equal N (the scenes every condition ran), of the
+    noisy conditions' runs with sensor ``seed``."""
+    found = {c: current_records(out / "scenes" / _slug(c), digest(c, seed)) for c in CONDITIONS}
     runs = {c: f[0] for c, f in found.items() if f[0]}  # conditions not run at all are left out, not the scenes
     common = sorted(set.intersection(*(set(r) for r in runs.values()))) if runs else []
     lines = ["| condition | scenes | true parts | parts found | × noiseless | revolute axis° mean / median (N) | "
@@ -146,7 +154,7 @@ def report(out: Path) -> str:
     lines.append(stale_note({c: f[1] for c, f in found.items()}))
     text = "\n".join(lines).rstrip("\n")
     atomic_write_text(out / "noise.md", text + "\n")
-    atomic_write_json(out / "noise.json", {"scenes": common, "table": table})
+    atomic_write_json(out / "noise.json", {"scenes": common, "sensor_seed": seed, "table": table})
     if table:
         _plot(table, out / "noise.png")
     return text
@@ -182,6 +190,10 @@ def main(argv=None) -> int:
                     help="comma-separated conditions to run (default: all; the noiseless one is always run)")
     ap.add_argument("--noiseless-records", action="append", default=[],
                     help="a folder of generalisation.py default-variant records to take the noiseless runs from")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="seed of the noisy conditions' sensor and of the estimators' sampling (default 0, the "
+                         "shipped one; the noise is drawn along the sequence of renders, so two codes' runs "
+                         "are not paired and a change is measured over several seeds, each in its own --out)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     conditions = ["none", *(c.strip() for c in args.conditions.split(",") if c.strip() and c.strip() != "none")]
@@ -198,9 +210,9 @@ def main(argv=None) -> int:
             return 2
         scenes = [s for sc in found.values() for s in sc]
         # scene-major: a run stopped part-way leaves whole scenes done under every condition (equal N)
-        jobs = [(c, str(s), str(out / "scenes" / _slug(c) / f"{s.parent.name}__{s.name}.json"))
+        jobs = [(c, str(s), str(out / "scenes" / _slug(c) / f"{s.parent.name}__{s.name}.json"), args.seed)
                 for s in scenes for c in conditions]
-        digests = {c: digest(c) for c in conditions}  # once per condition: each hashes the weight files
+        digests = {c: digest(c, args.seed) for c in conditions}  # once per condition: each hashes the weight files
         jobs = [j for j in jobs if not (Path(j[2]).exists()
                                         and json.loads(Path(j[2]).read_text()).get("digest") == digests[j[0]])]
         jobs = reuse_noiseless(jobs, args.noiseless_records, digests["none"])
@@ -211,7 +223,7 @@ def main(argv=None) -> int:
         with worker_pool(args.workers) as pool:
             for line in tqdm(pool.map(run_one, jobs), total=len(jobs), desc="noise", unit="run"):
                 tqdm.write(line)
-    print(report(out))
+    print(report(out, args.seed))
     return 0
 
 
