@@ -119,8 +119,8 @@ def test_fusion_keeps_each_surface_as_its_nearest_eye_saw_it():
     fused = fuse_nearest_first(views, [far_eye, far_eye, near_eye], cfg)
     plain = fuse(views, cfg.voxel_m)
     on_square = lambda c: c.xyz[c.xyz[:, 0] < 1.0]  # noqa: E731
-    assert np.mean(np.abs(on_square(fused)[:, 2]) > 0.01) < 0.01
-    assert np.mean(np.abs(on_square(plain)[:, 2]) > 0.01) > 0.3
+    assert np.abs(on_square(fused)[:, 2]).max() < 0.01
+    assert np.mean(np.abs(on_square(plain)[:, 2]) > 0.01) > 0.5
     far_only = fused.xyz[fused.xyz[:, 0] > 1.5]
     assert len(far_only) >= 0.9 * len(voxel_downsample(PointCloud(side, np.zeros_like(side)), cfg.voxel_m))
     keys = np.floor(fused.xyz / cfg.voxel_m).astype(np.int64)

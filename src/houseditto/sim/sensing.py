@@ -58,6 +58,14 @@ class ScanConfig:
     ray_radius_m: float = 0.025
     """... and within this (m) of that ray (a far view's pixel at 4 m; a depth camera errs along its
     rays, so a wider ball would also take the side faces a nearer eye missed beside its surface)."""
+    stray_m: float = 0.05
+    """... and a round's point with fewer than ``stray_neighbours`` others of the round it joins within
+    this (m) is a stray (a far point that erred past ``fill_m``; a face has neighbours a pixel apart:
+    3 cm at 4 m). On the validation source's scene_08 at ``depth-5mm`` the strays were 4.9% of the
+    fused scan's points farther than 5 cm from every exact surface; dropped, 0.4%, and 99.3% of the
+    exact surfaces still have a point within 2.5 cm (99.5% with them)."""
+    stray_neighbours: int = 2
+    """See ``stray_m``."""
     range_ratio: float = 1.25
     """:func:`fuse_nearest_first` takes the points in rounds of range to their eye, each round reaching
     this many times farther than the last (a depth camera's error grows with range², so a round's
@@ -223,7 +231,7 @@ def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> 
     nearest point of each voxel), are dropped
     where a point kept from the nearer rounds lies within ``ray_radius_m`` of their ray and within
     ``fill_m`` of them along it: the same surface, seen worse; the rest join the cloud (a face no
-    nearer eye saw)."""
+    nearer eye saw) but for strays, with fewer than ``stray_neighbours`` others within ``stray_m``."""
     from scipy.spatial import cKDTree
 
     from houseditto.sim.camera import concatenate
@@ -256,6 +264,9 @@ def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> 
                 same[todo[hit]] = True
                 todo = todo[~hit]
             idx = idx[~same]
+        if len(idx):  # a stray: a far view's point that erred past fill_m, alone in free space
+            support = cKDTree(cloud.xyz[idx]).query_ball_point(cloud.xyz[idx], cfg.stray_m, return_length=True)
+            idx = idx[support > cfg.stray_neighbours]  # itself and at least stray_neighbours others
         kept.append(idx)
     return voxel_downsample(cloud.subset(np.concatenate(kept)), cfg.voxel_m)
 
