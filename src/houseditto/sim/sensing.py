@@ -23,7 +23,7 @@ import numpy as np
 
 from houseditto.conventions import VOXEL_SIZE_M, unit
 from houseditto.geometry import roughness
-from houseditto.sim.camera import Camera, SensorNoise, capture, fuse, voxel_downsample, voxel_firsts
+from houseditto.sim.camera import Camera, SensorNoise, capture, concatenate, fuse, voxel_downsample, voxel_firsts
 from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
 
 
@@ -228,13 +228,11 @@ def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> 
 
     The points go in rounds of range to their eye (each round ``range_ratio`` times farther than the
     last; every view first thinned to ``voxel_m``). A round's points, thinned to ``voxel_m`` (the
-    nearest point of each voxel), are dropped
-    where a point kept from the nearer rounds lies within ``ray_radius_m`` of their ray and within
-    ``fill_m`` of them along it: the same surface, seen worse; the rest join the cloud (a face no
-    nearer eye saw) but for strays, with fewer than ``stray_neighbours`` others within ``stray_m``."""
+    nearest point of each voxel), are dropped where a point kept from the nearer rounds lies within
+    ``ray_radius_m`` of their ray and within ``fill_m`` of them along it: the same surface, seen
+    worse. The rest join the cloud (a face no nearer eye saw), but for strays: those with fewer than
+    ``stray_neighbours`` others of their round within ``stray_m``."""
     from scipy.spatial import cKDTree
-
-    from houseditto.sim.camera import concatenate
 
     views = [v.subset(voxel_firsts(v.xyz, cfg.voxel_m)) if len(v) else v for v in views]
     cloud = concatenate(views)
@@ -257,7 +255,7 @@ def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> 
             tree = cKDTree(cloud.xyz[np.concatenate(kept)])
             gap = tree.query(cloud.xyz[idx], distance_upper_bound=cfg.fill_m + cfg.ray_radius_m)[0]
             same = gap <= cfg.ray_radius_m  # on a kept surface
-            todo = np.flatnonzero(np.isfinite(gap) & ~same)  # farther from every kept point: a new face
+            todo = np.flatnonzero(np.isfinite(gap) & ~same)  # near one: probe along the ray (farther: a new face)
             for t in steps[1:]:
                 at = idx[todo]
                 hit = np.isfinite(tree.query(cloud.xyz[at] + t * ray[at], distance_upper_bound=cfg.ray_radius_m)[0])
