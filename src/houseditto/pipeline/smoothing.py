@@ -30,9 +30,12 @@ class SmoothConfig:
 
     enabled: bool = True
     """Smooth rough scans (off: every scan as measured)."""
-    min_roughness_m: float = 0.002
-    """A scan whose roughness exceeds this (m) is smoothed: exact renders give 0, the noise study's
-    lightest depth noise (``depth-2mm``) ~3.6 mm on the validation source."""
+    min_roughness_m: float = 0.001
+    """A scan whose roughness exceeds this (m) is smoothed: exact renders give 0; the noise study's
+    lightest depth noise (``depth-2mm``) gave ~3.6 mm on the validation source before its scans were
+    fused nearest first, 1.6 mm since (scenes 01 and 09), which 2 mm took for exact: not smoothed,
+    and the coverage phase stopped at the exact scans' score (``coverage.min_score_rough``), 71 of 94
+    parts against 78 smoothed on the code before."""
     neighbours: int = 32
     """Points of each local plane: on the validation source at ``depth-5mm`` 32 take the scan's
     roughness from ~9 mm to ~1.6 mm (16: ~3 mm), at ~2 s per 150k points."""
