@@ -95,8 +95,9 @@ def test_a_noisy_scene_without_rooms_is_scanned_close_and_its_noise_shrinks(tmp_
 def test_fusion_keeps_each_surface_as_its_nearest_eye_saw_it():
     """A 1 m square seen from 1 m (σ 2 mm along the rays) and from 4 m (σ 3 cm), and a face beside
     it only the far eye sees: fused nearest first, the square is the near view's (every point within
-    1 cm of it; first-point-per-voxel fusion of the same views leaves a third of them farther) and the
-    far-only face is kept whole."""
+    1 cm of it: the far views' points that erred past ``fill_m`` are strays, dropped;
+    first-point-per-voxel fusion of the same views leaves most of them farther) and the far-only face
+    is kept whole."""
     from houseditto.sim.camera import fuse, voxel_downsample
     from houseditto.sim.sensing import fuse_nearest_first
     from houseditto.types import PointCloud
