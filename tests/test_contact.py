@@ -1,11 +1,11 @@
-"""The gripper contact's chord as a constraint on a fitted joint (pipeline/geometric/contact.py)."""
+"""The gripper contact's chord and path as constraints on a fitted joint (pipeline/geometric/contact.py)."""
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, closest_point_on_line
 from houseditto.geometry import Screw
-from houseditto.pipeline.geometric.contact import contact_violation_m, held_by_contact
+from houseditto.pipeline.geometric.contact import arc_of, contact_violation_m, held_by_contact
 
 HINGE = np.array([0.0, 0.0, 1.0])
 PIVOT = np.array([1.0, 2.0, 0.5])
@@ -13,9 +13,15 @@ PIVOT = np.array([1.0, 2.0, 0.5])
 
 def _door_contacts(angle_deg=60.0, radius=0.4):
     """A contact on a door hinged about the vertical line through PIVOT, before and after it opened."""
+    path = _door_path(angle_deg, radius)
+    return path[0], path[-1]
+
+
+def _door_path(angle_deg=60.0, radius=0.4, samples=17):
+    """The contact's path (samples, 3) as the door of :func:`_door_contacts` opens."""
     c0 = PIVOT + np.array([radius, 0.0, 0.3])
-    r = Rotation.from_rotvec(HINGE * np.deg2rad(angle_deg)).as_matrix()
-    return c0, PIVOT + r @ (c0 - PIVOT)
+    turns = Rotation.from_rotvec(np.outer(np.linspace(0.0, np.deg2rad(angle_deg), samples), HINGE)).as_matrix()
+    return PIVOT + (turns @ (c0 - PIVOT))
 
 
 def _tilted(axis, towards, deg):
@@ -68,3 +74,49 @@ def test_an_axis_along_the_chord_is_left_alone():
     c0, c1 = np.zeros(3), np.array([0.2, 0.0, 0.0])
     along = Screw(REVOLUTE, np.array([1.0, 0.0, 0.0]), np.zeros(3), 1.0)
     assert held_by_contact(along, c0, c1, 0.03, 0.005) is along
+
+
+def _hinge_error(screw):
+    """Axis error (deg) and distance (m) of the screw's line from the true hinge at the contact's height."""
+    foot = closest_point_on_line(PIVOT + np.array([0.0, 0.0, 0.3]), screw.pivot, screw.axis)
+    return np.rad2deg(axis_angle_error(screw.axis, HINGE)), np.linalg.norm((foot - PIVOT)[:2])
+
+
+def test_the_path_sets_upright_a_hinge_the_chord_leaves_tilted():
+    # a door opened square in one pull: the fit tilted 20° within the plane normal to the chord
+    path = _door_path(97.0)
+    c0, c1 = path[0], path[-1]
+    chord = (c1 - c0) / np.linalg.norm(c1 - c0)
+    sideways = np.cross(HINGE, chord)
+    tilted = Screw(REVOLUTE, _tilted(HINGE, sideways, 20.0), PIVOT, np.deg2rad(97))
+    assert contact_violation_m(tilted, c0, c1) < 1e-9  # the chord sees nothing wrong
+    assert held_by_contact(tilted, c0, c1, 0.03, 0.005) is tilted
+    arc = arc_of(path[1:-1], c0, c1, 0.02, 0.005)
+    held = held_by_contact(tilted, c0, c1, 0.03, 0.005, arc)
+    deg, off_m = _hinge_error(held)
+    assert deg < 1e-6 and off_m < 1e-9
+    assert np.dot(held.axis, tilted.axis) > 0 and held.state == tilted.state
+
+
+def test_a_slide_whose_contact_swept_an_arc_is_the_arcs_hinge():
+    path = _door_path(60.0)
+    c0, c1 = path[0], path[-1]
+    misread = Screw(PRISMATIC, (c1 - c0) / np.linalg.norm(c1 - c0), c0, float(np.linalg.norm(c1 - c0)))
+    hinge = held_by_contact(misread, c0, c1, 0.03, 0.005, arc_of(path, c0, c1, 0.02, 0.005))
+    deg, off_m = _hinge_error(hinge)
+    assert hinge.joint_type == REVOLUTE and deg < 1e-6 and off_m < 1e-9
+    assert abs(np.rad2deg(hinge.state) - 60.0) < 1e-6
+    # the turn is positive about its axis: the contact's start turned by the state lands on its end
+    turn = Rotation.from_rotvec(hinge.axis * hinge.state).as_matrix()
+    assert np.allclose(hinge.pivot + turn @ (c0 - hinge.pivot), c1)
+
+
+def test_a_path_too_straight_or_not_a_turn_says_nothing():
+    short = _door_path(15.0)  # bows 3 mm from its chord at 0.4 m
+    assert arc_of(short, short[0], short[-1], 0.02, 0.005) is None
+    line = np.linspace([0.0, 0.0, 0.5], [0.0, -0.3, 0.5], 17)
+    assert arc_of(line, line[0], line[-1], 0.02, 0.005) is None
+    kinked = line + np.outer(np.abs(np.linspace(-1.0, 1.0, 17)) < 0.5, [0.05, 0.0, 0.0])  # a step, not a circle
+    assert arc_of(kinked, kinked[0], kinked[-1], 0.02, 0.005) is None
+    path = _door_path(60.0)
+    assert arc_of(path, path[0], path[-1], 0.02, 0.005) is not None

@@ -1,5 +1,6 @@
-"""The floating-ball gripper: every category opens when pulled sensibly, static parts do not move,
-replays are exact, and the rigid motion of a pulled part's points recovers its joint within 1°."""
+"""The floating-ball gripper: every category opens when pulled sensibly, the hand's path follows the
+part, static parts do not move, replays are exact, and the rigid motion of a pulled part's points
+recovers its joint within 1°."""
 
 from __future__ import annotations
 
@@ -38,6 +39,15 @@ def test_every_part_of_every_category_opens_when_pulled(category, object_scene_f
                 assert np.deg2rad(15) < delta <= joint.upper + 1e-3, (joint.name, np.rad2deg(delta))
             assert max(others, default=0.0) < 1e-3
             assert res.observed.gripper_displacement_m > 0.2
+            # the hand's path: from contact to contact, on the part's circle about its hinge or its slide's line
+            path, o = res.observed.contact_path, res.observed
+            assert np.allclose(path[[0, -1]], [o.contact_before, o.contact_after])
+            along = (path - path[0]) @ joint.axis
+            if joint.is_prismatic:
+                assert np.abs(path - path[0] - np.outer(along, joint.axis)).max() < 2e-3, joint.name
+            else:
+                radius = [point_line_distance(p, joint.pivot, joint.axis) for p in path]
+                assert np.abs(along).max() < 2e-3 and np.ptp(radius) < 2e-3, joint.name
 
 
 @pytest.mark.parametrize("category", ["base_cabinet", "drawer_chest", "refrigerator"])

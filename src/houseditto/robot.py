@@ -30,12 +30,14 @@ class Observation:
 class Interaction:
     """One observed interaction: the place seen ``before`` and ``after`` a part was moved, and the
     contact point (3,) float64, metres, world frame, before and after (where the hand or gripper
-    touched the part, and where that point of the part ended up)."""
+    touched the part, and where that point of the part ended up), and ``contact_path`` (K, 3) float64,
+    the contact's positions along the way, ends included — ``None`` when not recorded."""
 
     before: Observation
     after: Observation
     contact_before: np.ndarray
     contact_after: np.ndarray
+    contact_path: np.ndarray | None = None
 
     @classmethod
     def of_arrays(cls, before_xyz, before_rgb, after_xyz, after_rgb, contact_before, contact_after,

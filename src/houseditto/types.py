@@ -268,7 +268,9 @@ class PullObservation:
     ``contact_before`` / ``contact_after``: (3,) metres, world frame, the gripper's contact point;
     ``gripper_displacement_m``: straight-line distance between them; ``path_length_m``: distance the
     contact travelled; ``stalled``: the pull stopped because the contact stopped progressing;
-    ``grasped``: a part was touched and linked at the contact point.
+    ``grasped``: a part was touched and linked at the contact point; ``contact_path``: (K, 3) metres,
+    world frame, positions of the contact along the pull from ``contact_before`` to ``contact_after``,
+    or None when not recorded.
     """
 
     grasped: bool
@@ -278,6 +280,7 @@ class PullObservation:
     path_length_m: float
     stalled: bool
     steps: int
+    contact_path: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -325,7 +328,8 @@ class JointEstimate:
     the observation clouds; ``source``: which stage produced the joint ('network', 'geometry', or
     'geometry, unaccepted': a fit that failed acceptance but explains the observed change better
     than the network's motion);
-    ``fit_rmse_m`` / ``fit_inlier_ratio``: the geometric fit's quality (NaN when not run).
+    ``fit_rmse_m`` / ``fit_inlier_ratio``: the geometric fit's quality (NaN when not run);
+    ``swept_arc``: the gripper contact's path was a turn about one line (the part is a hinge).
     """
 
     joint_type: str
@@ -338,3 +342,4 @@ class JointEstimate:
     type_confidence: float
     fit_rmse_m: float = float("nan")
     fit_inlier_ratio: float = float("nan")
+    swept_arc: bool = False

@@ -59,4 +59,4 @@ class ArticulationEstimator:
             return est
         return refine_with_geometry(est, clouds[0].xyz.astype(np.float64), clouds[1].xyz.astype(np.float64),
                                     interaction.contact_before, interaction.contact_after, self.geometry,
-                                    interaction.eyes)
+                                    interaction.eyes, interaction.contact_path)

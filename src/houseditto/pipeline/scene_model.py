@@ -43,7 +43,8 @@ def _vec(v) -> list[float]:
 
 @dataclass
 class InteractionRecord:
-    """One pull of a part and what was estimated from it (world frame; ``state`` rad or m)."""
+    """One pull of a part and what was estimated from it (world frame; ``state`` rad or m;
+    ``swept_arc``: the gripper's contact turned about one line, so the part is a hinge)."""
 
     point: np.ndarray
     normal: np.ndarray
@@ -55,6 +56,7 @@ class InteractionRecord:
     axis: np.ndarray
     pivot: np.ndarray
     source: str
+    swept_arc: bool = False
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}

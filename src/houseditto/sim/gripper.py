@@ -48,6 +48,9 @@ class PullConfig:
     touch_reach_m: float = 0.03
     """The grasp finds the surface along a ray from this far in front of the grasp point to as far
     behind it (m)."""
+    path_samples: int = 17
+    """The contact's path is reported as this many of its positions, evenly spaced over the pull's
+    steps, both ends included (the hand's trajectory, as an arm's encoders give it)."""
 
 
 def pull_directions(normal) -> dict[str, np.ndarray]:
@@ -142,7 +145,9 @@ class FloatingBallGripper:
         pb.removeBody(ball, physicsClientId=cid)
         world.hold_still()
         q1 = world.joint_positions()
-        obs = PullObservation(True, contact, pos, float(np.linalg.norm(pos - contact)), path, stalled, steps)
+        samples = np.linspace(0, len(history) - 1, min(cfg.path_samples, len(history))).round().astype(int)
+        obs = PullObservation(True, contact, pos, float(np.linalg.norm(pos - contact)), path, stalled, steps,
+                              np.array([history[i] for i in samples], dtype=np.float64))
         truth = PullTruth({j.name: float(v) for j, v in zip(world.joints, q1 - q0)},
                           world.body_to_object.get(body, -1), world.part_of(body, link))
         return PullResult(obs, truth)

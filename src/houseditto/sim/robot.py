@@ -102,7 +102,9 @@ class SimRobot:
         q = w.joint_positions()
         if not np.all(np.isfinite(q)):
             return "a joint value is not finite"
-        if not (np.all(np.isfinite(observed.contact_before)) and np.all(np.isfinite(observed.contact_after))):
+        path = () if observed.contact_path is None else observed.contact_path
+        if not (np.all(np.isfinite(observed.contact_before)) and np.all(np.isfinite(observed.contact_after))
+                and np.all(np.isfinite(path))):
             return "the gripper's contact is not finite"
         out = np.flatnonzero((q < self._lower - cfg.limit_margin) | (q > self._upper + cfg.limit_margin))
         if len(out):

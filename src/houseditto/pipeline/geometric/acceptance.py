@@ -21,7 +21,7 @@ import numpy as np
 
 from houseditto.conventions import PRISMATIC, axis_angle_error, unit
 from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
-from houseditto.pipeline.geometric.contact import held_by_contact
+from houseditto.pipeline.geometric.contact import arc_of, held_by_contact
 from houseditto.pipeline.geometric.evidence import changed_points
 from houseditto.pipeline.geometric.fit import acceptable, explained_fraction, fit_moving_part, refit_from
 from houseditto.types import JointEstimate, JointSource
@@ -57,11 +57,15 @@ def _screw(fit, b: np.ndarray, mob_b: np.ndarray, c0: np.ndarray, cfg: GeometryC
     return screw_from_motion(fit.rotation, fit.translation, centre, np.deg2rad(cfg.revolute_min_deg))
 
 
-def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes):
-    """The fit and its screw held to the contact (:func:`held_by_contact`); a hinge the contact turned
-    by more than ``contact_refit_deg`` is refit from the held joint (:func:`refit_from`) and held
-    again, when that refit is acceptable. Returns (fit, mobile_before, mobile_after, screw)."""
-    held = held_by_contact(screw, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m)
+def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes, arc):
+    """The fit and its screw held to the contact and its path's ``arc`` (:func:`held_by_contact`); a hinge
+    the contact turned by more than ``contact_refit_deg`` is refit from the held joint
+    (:func:`refit_from`) and held again, when that refit is acceptable. Returns (fit, mobile_before,
+    mobile_after, screw)."""
+    def hold(s):
+        return held_by_contact(s, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m, arc)
+
+    held = hold(screw)
     if held.joint_type == PRISMATIC or cfg.contact_refit_deg is None or \
             axis_angle_error(held.axis, screw.axis) <= np.deg2rad(cfg.contact_refit_deg):
         return fit, mob_b, mob_a, held
@@ -69,18 +73,23 @@ def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes):
     if found is None or not acceptable(found[0], cfg):
         return fit, mob_b, mob_a, held
     refit, mob_b, mob_a = found
-    again = held_by_contact(_screw(refit, b, mob_b, c0, cfg), c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m)
-    return refit, mob_b, mob_a, again
+    return refit, mob_b, mob_a, hold(_screw(refit, b, mob_b, c0, cfg))
 
 
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
-                         contact_after, cfg: GeometryConfig = DEFAULTS, eyes=None) -> JointEstimate:
+                         contact_after, cfg: GeometryConfig = DEFAULTS, eyes=None,
+                         contact_path: np.ndarray | None = None) -> JointEstimate:
     """The geometric stage (module docstring) seeded by the network's estimate ``est`` (world frame).
 
     ``xyz_before``, ``xyz_after``: (N, 3) clouds, metres, world frame; ``contact_before``,
-    ``contact_after``: (3,); ``eyes``: the (before, after) camera positions (V, 3) when known. Returns
+    ``contact_after``: (3,); ``eyes``: the (before, after) camera positions (V, 3) when known;
+    ``contact_path``: (K, 3) the contact's positions along the pull when recorded. Returns
     ``est`` with the fit's quality recorded when the fit does not replace it."""
     b, a, c0, c1 = _clouds(xyz_before, xyz_after, contact_before, contact_after)
+    arc = None
+    if contact_path is not None and cfg.contact_min_bow_m is not None and cfg.contact_tolerance_m is not None:
+        arc = arc_of(contact_path, c0, c1, cfg.contact_min_bow_m, cfg.contact_tolerance_m)
+    est = replace(est, swept_arc=arc is not None)
     r0, _ = motion_of(est)
     candidates = [(est.mobile_before, est.mobile_after, [r0]), (*changed_points(b, a, c0, c1, cfg), ())]
     found = fit_moving_part(b, a, c0, c1, candidates, cfg, eyes=eyes)
@@ -96,7 +105,7 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
         source = JointSource.UNACCEPTED_FIT  # a poor fit that still explains the scene better than the network's motion
     screw = _screw(fit, b, mob_b, c0, cfg)
     if cfg.contact_tolerance_m is not None:
-        fit, mob_b, mob_a, screw = _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg, eyes)
+        fit, mob_b, mob_a, screw = _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg, eyes, arc)
     return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
                    mobile_before=mob_b, mobile_after=mob_a, source=source, fit_rmse_m=fit.rmse_m,
                    fit_inlier_ratio=fit.inlier_ratio)

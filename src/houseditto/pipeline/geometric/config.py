@@ -36,6 +36,10 @@ class GeometryConfig:
     """... and a fitted joint is moved onto that constraint when the chord breaks it by more than this
     (m: a hinge's contact moving along its axis, a slide's moving across it; a real arm knows where its
     hand is to a few mm). None: the contact is not used after the fit."""
+    contact_min_bow_m: float | None = 0.02
+    """A hinge is held to the contact's path (the hand's trajectory, when recorded) when the path bows
+    at least this far (m) from its chord: a turn of ~40° at 0.4 m from the hinge, where the arc's
+    plane is pinned by a few mm of hand error to a few degrees. None: the path is not used."""
     contact_refit_deg: float | None = 5.0
     """A hinge the contact turned by more than this (deg) was fitted wrong, and its line with it: the
     motion is refit from the held joint (and held again) when that refit is acceptable (a wardrobe

@@ -11,15 +11,24 @@ by more than ``contact_tolerance_m`` (m, the gripper's accuracy), the joint is m
 constraint by the smallest change: a hinge's axis is projected into the plane normal to the chord
 and its axis line into the chord's bisecting plane (the contact then lies as far from the hinge
 before as after); a slide's axis becomes the chord's direction. Within the tolerance the fit stands.
+
+The chord leaves a hinge one degree of freedom: its axis may still tilt within the plane normal to
+the chord (a kitchen door opened 97° in one pull at depth σ 5 mm, seen edge on after, fitted 21.6°
+off with its line through the true hinge). The contact's path (the hand's trajectory) takes it away:
+about a hinge the whole path lies in one plane normal to the axis, on a circle about it. When the
+path bows at least ``contact_min_bow_m`` from its chord and lies on a circle within the tolerance
+(:func:`arc_of`), a hinge whose axis the path's points spread along by more than the tolerance takes
+the arc's normal as its axis and the arc's centre as its pivot; a slide takes the arc's hinge (a
+slide moves its contact straight, so the fit misread a turn).
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from houseditto.conventions import PRISMATIC, unit
+from houseditto.conventions import PRISMATIC, REVOLUTE, unit
 from houseditto.geometry import Screw
 
 
@@ -33,11 +42,64 @@ def contact_violation_m(screw: Screw, c0: np.ndarray, c1: np.ndarray) -> float:
     return abs(along)
 
 
+@dataclass(frozen=True)
+class Arc:
+    """The contact's path as a turn about one line: ``normal`` (3,) unit, normal to the path's plane
+    (the hinge's direction, either sign); ``centre`` (3,) m, the circle's centre (a point of the
+    hinge); ``points`` (K, 3) m, the path, ends included."""
+
+    normal: np.ndarray
+    centre: np.ndarray
+    points: np.ndarray
+
+    def hinge(self) -> Screw:
+        """The turn from the path's first point to its last as a revolute screw (axis signed so the
+        turn is positive)."""
+        u0, u1 = self.points[0] - self.centre, self.points[-1] - self.centre
+        turn = np.cross(u0, u1)
+        axis = self.normal * np.sign(np.dot(turn, self.normal) + 1e-12)
+        return Screw(REVOLUTE, axis, self.centre, float(np.arctan2(abs(np.dot(turn, axis)), np.dot(u0, u1))))
+
+
+def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, tolerance_m: float) -> Arc | None:
+    """The contact's ``path`` (K, 3) m (with its ends ``c0``, ``c1`` (3,)) as an :class:`Arc`, when it
+    bows at least ``min_bow_m`` from its chord and no point lies farther than ``tolerance_m`` from
+    the fitted plane and circle; else None (too straight to say, or not a turn about one line)."""
+    c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
+    pts = np.vstack([c0[None], np.asarray(path, np.float64).reshape(-1, 3), c1[None]])
+    chord = c1 - c0
+    if np.linalg.norm(chord) < 1e-9:
+        return None
+    chord = chord / np.linalg.norm(chord)
+    rel = pts - c0
+    if np.linalg.norm(rel - np.outer(rel @ chord, chord), axis=1).max() < min_bow_m:
+        return None
+    mean = pts.mean(axis=0)
+    basis = np.linalg.svd(pts - mean)[2]
+    q = (pts - mean) @ basis[:2].T
+    # circle x² + y² = 2 a x + 2 b y + c, linear in (a, b, c)
+    sol = np.linalg.lstsq(np.column_stack([2 * q, np.ones(len(q))]), (q ** 2).sum(axis=1), rcond=None)[0]
+    centre = sol[:2]
+    radius = np.sqrt(max(sol[2] + centre @ centre, 0.0))
+    off_circle = np.abs(np.linalg.norm(q - centre, axis=1) - radius)
+    off_plane = np.abs((pts - mean) @ basis[2])
+    if max(off_circle.max(), off_plane.max()) > tolerance_m:
+        return None
+    return Arc(basis[2], mean + centre @ basis[:2], pts)
+
+
 def held_by_contact(screw: Screw, c0: np.ndarray, c1: np.ndarray, min_chord_m: float,
-                    tolerance_m: float) -> Screw:
+                    tolerance_m: float, arc: Arc | None = None) -> Screw:
     """``screw`` moved onto the contact's constraint (module docstring) when the chord from ``c0`` to
     ``c1`` (3,) m is at least ``min_chord_m`` long and breaks it by more than ``tolerance_m``; else
-    unchanged."""
+    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a hinge is held to it instead,
+    and a slide becomes the arc's hinge: a slide moves its contact straight."""
+    if arc is not None:
+        if screw.joint_type == PRISMATIC:
+            return arc.hinge()
+        if np.abs((arc.points - np.asarray(c0, np.float64)) @ screw.axis).max() <= tolerance_m:
+            return screw
+        return replace(screw, axis=arc.normal * np.sign(np.dot(arc.normal, screw.axis) + 1e-12), pivot=arc.centre)
     c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
     d = c1 - c0
     length = float(np.linalg.norm(d))

@@ -4,12 +4,13 @@ A new part is a found one when its segment overlaps the found part's (points wit
 by ≥ ``merge_overlap``, or by ≥ ``merge_overlap_same_joint`` with the same revolute joint (a tall
 door seen in two crops) or when either joint never passed a geometric fit (a poor first look at a
 part explored well later); a merged part's joint is the consensus of both explorations' accepted
-fits. Two parts whose joints both passed a fit and differ in type are two parts, however much they
-overlap: on a noisy scan a dishwasher flap's segment took in most of the drawer under it
-(validation source scene_05 at ``depth-5mm``: 85% of the drawer's segment), and the merge gave the
-flap the drawer's prismatic joint, 89.7° off. Stacked doors on one hinge line share only their edge rows, ~2% of a
-segment; stacked drawers, all on parallel axes, share up to ~20% of a front's: two fitted prismatic
-parts need ``merge_overlap``.
+fits. Two parts whose types are both known (:func:`type_known`: a joint that passed a fit, or a
+hinge whose contact swept an arc) and differ are two parts, however much they overlap: on a noisy
+scan a dishwasher flap's segment took in most of the drawer under it (validation source scene_05 at
+``depth-5mm``: 85% of the drawer's segment), and the merge gave the flap the drawer's prismatic
+joint, 89.7° off. Stacked doors on one hinge line share only their edge rows, ~2% of a segment;
+stacked drawers, all on parallel axes, share up to ~20% of a front's: two fitted prismatic parts
+need ``merge_overlap``.
 """
 
 from __future__ import annotations
@@ -33,12 +34,17 @@ def same_joint(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bool
                                                                     b.axis) <= cfg.same_joint_m
 
 
+def type_known(part: DiscoveredPart) -> bool:
+    """Whether the part's joint type is known: an accepted fit's, or a hinge whose contact swept an arc."""
+    return part.source == JointSource.GEOMETRY or any(r.swept_arc for r in part.interactions)
+
+
 def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
     """Index of the found part that ``part`` is (module docstring), or None."""
     best, best_overlap = None, 0.0
     for i, other in enumerate(parts):
         unfitted = part.source != JointSource.GEOMETRY or other.source != JointSource.GEOMETRY
-        if not unfitted and part.joint_type != other.joint_type:
+        if part.joint_type != other.joint_type and type_known(part) and type_known(other):
             continue
         overlap = float(near_segments(part.segment_xyz, [other], cfg.changed_m).mean())
         door = part.joint_type == REVOLUTE and same_joint(part, other, cfg)

@@ -94,7 +94,8 @@ def refine(robot: Robot, estimator, first: Round, normal, cfg: ExploreConfig) ->
         if pull.gripper_displacement_m < cfg.limit_m:
             return rounds, True
         after = robot.observe(p, n)
-        rounds.append(estimate_round(estimator, Interaction(before, after, pull.contact_before, pull.contact_after),
+        rounds.append(estimate_round(estimator, Interaction(before, after, pull.contact_before, pull.contact_after,
+                                                                 pull.contact_path),
                                      p, n, pull_dir))
         if pull.stalled and pull.path_length_m < cfg.stall_fraction * cfg.refine_pull_m:
             return rounds, True

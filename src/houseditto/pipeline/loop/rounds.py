@@ -1,7 +1,10 @@
 """From the rounds of interaction with one part to the part: its joint, segment and observed range.
 
 Used alike by the robot's loop (a first pull and its refinement rounds) and by recorded input (one
-round per recorded interaction). The part's joint comes from the rounds whose geometric fit was
+round per recorded interaction). A joint has one type (:func:`joint_type_of`): a hinge when the
+gripper's contact swept an arc in any round, else the first accepted fit's (validation source
+scene_04 at ``depth-2mm``: an oven flap turned 51°, then 16° more read as a slide 12 cm straight
+down, 88.6° off). The part's joint comes from the rounds of that type whose geometric fit was
 accepted: those whose axis agrees (≤ ``consensus_agree_deg``) with the medoid axis are averaged —
 one bad round among three does not decide, and of two that disagree the later one does. Without an
 accepted fit, the same from the fits that failed acceptance but still explained the scene better than
@@ -51,7 +54,7 @@ def estimate_round(estimator, interaction: Interaction, point, normal, direction
     est = orient_opening(estimator.estimate(i, point), i.contact_before, i.contact_after)
     record = InteractionRecord(np.asarray(point, np.float64), np.asarray(normal, np.float64), np.asarray(direction),
                                np.asarray(i.contact_before, np.float64), np.asarray(i.contact_after, np.float64),
-                               float(est.state), est.joint_type, est.axis, est.pivot, est.source)
+                               float(est.state), est.joint_type, est.axis, est.pivot, est.source, est.swept_arc)
     return Round(est, interaction, record)
 
 
@@ -92,11 +95,22 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
     return replace(best, axis=unit(axes.sum(axis=0)), pivot=np.median(pivots, axis=0))
 
 
+def joint_type_of(rounds: list[Round]) -> str:
+    """A joint has one type: a hinge when the gripper's contact swept an arc in any round (a slide
+    moves it straight), else the first accepted fit's, else the first fit's (accepted or not), else
+    the last round's."""
+    if any(r.estimate.swept_arc for r in rounds):
+        return REVOLUTE
+    fits = [r.estimate for r in rounds if r.estimate.source in (JointSource.GEOMETRY, JointSource.UNACCEPTED_FIT)]
+    accepted = [e for e in fits if e.source == JointSource.GEOMETRY]
+    return (accepted or fits or [rounds[-1].estimate])[0].joint_type
+
+
 def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
                      at_limit: bool = False) -> DiscoveredPart | None:
     """The part the ``rounds`` (first one first) moved: its segment is what the first estimate calls
-    mobile in the first before cloud, its joint the consensus of the accepted fits of the first
-    accepted fit's type, else of the unaccepted ones (module docstring), its range the motion of every
+    mobile in the first before cloud, its joint the consensus of the accepted fits of its type
+    (:func:`joint_type_of`), else of the unaccepted ones (module docstring), its range the motion of every
     round of the final type expressed along the final axis (a refinement round fitted with another
     type moved something else or was misread: a base cabinet door of val apartment 3 opened 51°,
     then read as sliding 22 cm at ``depth-2mm``, and the tie went to the later round), and its
@@ -108,13 +122,16 @@ def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
     if len(segment) < cfg.min_mobile_points:
         return None
     centre = segment.mean(axis=0).astype(np.float64)
-    fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY]
-    fitted = [e for e in fitted if e.joint_type == fitted[0].joint_type]  # a joint has one type: the first fit's
-    unaccepted = [r.estimate for r in rounds if r.estimate.source == JointSource.UNACCEPTED_FIT]
+    kind = joint_type_of(rounds)
+    fitted = [r.estimate for r in rounds if r.estimate.source == JointSource.GEOMETRY and r.estimate.joint_type == kind]
+    unaccepted = [r.estimate for r in rounds
+                  if r.estimate.source == JointSource.UNACCEPTED_FIT and r.estimate.joint_type == kind]
     if fitted:
         final = consensus_round(fitted, centre, cfg, unaccepted)
+    elif unaccepted:
+        final = consensus_round(unaccepted, centre, cfg)
     else:
-        final = consensus_round(unaccepted, centre, cfg) if unaccepted else rounds[-1].estimate
+        final = next((r.estimate for r in reversed(rounds) if r.estimate.joint_type == kind), rounds[-1].estimate)
     total = sum(r.estimate.state * np.sign(np.dot(r.estimate.axis, final.axis) + 1e-12) for r in rounds
                 if r.estimate.joint_type == final.joint_type)
     pivot = closest_point_on_line(centre, final.pivot, final.axis) if final.joint_type == REVOLUTE else centre

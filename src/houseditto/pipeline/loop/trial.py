@@ -105,6 +105,6 @@ def try_hotspot(robot: Robot, h: Hotspot, cfg: ExploreConfig) -> TrialOutcome:
             after = robot.observe(h.point, h.normal)
             if not cloud_changed(before.cloud.xyz, after.cloud.xyz, cfg):
                 return TrialOutcome(TrialStatus.NOTHING_MOVED, k + 1, hotspot=at)
-            interaction = Interaction(before, after, obs.contact_before, obs.contact_after)
+            interaction = Interaction(before, after, obs.contact_before, obs.contact_after, obs.contact_path)
             return TrialOutcome(TrialStatus.MOVED, k + 1, interaction, dirs[name], obs, at)
     return TrialOutcome(TrialStatus.NOTHING_MOVED, len(cfg.directions), hotspot=at)
