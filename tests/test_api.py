@@ -41,3 +41,26 @@ def test_scan_hotspots_reads_a_y_up_scan_and_finds_where_the_person_pulled():
     pulled = np.array([_pull(i)["contact_before"] for i in range(2)])
     nearest = np.linalg.norm(np.array([h.point for h in found.hotspots])[:, None] - pulled[None], axis=2).min(axis=0)
     assert (nearest < 0.25).any(), nearest
+
+
+def test_the_hands_path_reaches_the_geometric_stage():
+    from scipy.spatial.transform import Rotation
+
+    truth = json.loads((EXAMPLE / "truth.json").read_text())["joints"][1]
+    axis, pivot = (to_z_up(np.asarray(truth[k], np.float64)[None], "y")[0] for k in ("axis", "pivot"))
+    pull = _pull(1)
+    c0, c1 = pull["contact_before"], pull["contact_after"]
+    # the hand's path about the true hinge, from the contact before to the contact after
+    turn = np.arctan2(np.dot(np.cross(c0 - pivot, c1 - pivot), axis), np.dot(c0 - pivot, c1 - pivot))
+    path = pivot + Rotation.from_rotvec(np.outer(np.linspace(0.0, turn, 17), axis)).apply(c0 - pivot)
+    assert np.linalg.norm(path[-1] - c1) < 0.01  # the recorded contact lies on that arc
+    without = estimate_joint(**pull)
+    held = estimate_joint(**pull, contact_path=path)
+    assert held.swept_arc and not without.swept_arc and held.joint_type == REVOLUTE
+    # this fit already agrees with the arc within the hand's 5 mm: it stands
+    assert np.degrees(axis_angle_error(held.axis, axis)) < 0.6
+    # a hand that says the door turned about a hinge tilted 25° about the chord (its points off the fitted
+    # hinge's plane by ~1 cm, past the 5 mm tolerance) is believed over the clouds
+    tilt = Rotation.from_rotvec(np.deg2rad(25.0) * (c1 - c0) / np.linalg.norm(c1 - c0))
+    other = estimate_joint(**pull, contact_path=c0 + tilt.apply(path - c0))
+    assert other.swept_arc and np.degrees(axis_angle_error(other.axis, tilt.apply(axis))) < 0.1

@@ -120,3 +120,21 @@ def test_a_path_too_straight_or_not_a_turn_says_nothing():
     assert arc_of(kinked, kinked[0], kinked[-1], 0.02, 0.005) is None
     path = _door_path(60.0)
     assert arc_of(path, path[0], path[-1], 0.02, 0.005) is not None
+
+
+def test_a_hinge_fit_stands_within_the_hands_noise_about_its_arc():
+    path = _door_path(97.0)
+    c0, c1 = path[0], path[-1]
+    sideways = np.cross(HINGE, (c1 - c0) / np.linalg.norm(c1 - c0))
+    fit = Screw(REVOLUTE, _tilted(HINGE, sideways, 1.0), PIVOT, np.deg2rad(97))
+    exact = arc_of(path, c0, c1, 0.02, 0.005)
+    assert exact.scatter_m < 1e-9
+    # the exact hand: a fit 1° off spreads its path ~5 mm along its axis, past a 1 mm floor
+    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, exact, 0.001, 3.0).axis,
+                                       HINGE)) < 1e-6
+    # a hand scattered ~2.5 mm about its arc: the same fit agrees with it within 3x that, and stands
+    wobble = np.random.default_rng(0).normal(0.0, 0.0025, path.shape)
+    wobble[[0, -1]] = 0.0
+    noisy = arc_of(path + wobble, c0, c1, 0.02, 0.01)
+    assert 0.0015 < noisy.scatter_m < 0.004
+    assert held_by_contact(fit, c0, c1, 0.03, 0.01, noisy, 0.001, 3.0) is fit

@@ -318,6 +318,16 @@ def _json_mutate(doc, draw):
         break
 
 
+def _mutated_json(doc, draw) -> bytes:
+    """A copy of ``doc`` with 1–3 values replaced, deleted or added, as bytes; one time in five its
+    bytes mutated too."""
+    doc = json.loads(json.dumps(doc))
+    for _ in range(draw(st.integers(1, 3))):
+        _json_mutate(doc, draw)
+    text = json.dumps(doc).encode()
+    return _mutate(text, draw) if draw(st.integers(0, 4)) == 0 else text
+
+
 def _valid_scene(spec):
     assert spec.objects
     for o in spec.objects:
@@ -330,14 +340,8 @@ def _valid_scene(spec):
 def prop_scene_json_mutations(work, property_cases, data):
     from houseditto.assets.scene_spec import load_scene
 
-    doc = json.loads(json.dumps(SCENE))
-    for _ in range(data.draw(st.integers(1, 3))):
-        _json_mutate(doc, data.draw)
-    text = json.dumps(doc).encode()
-    if data.draw(st.integers(0, 4)) == 0:
-        text = _mutate(text, data.draw)
     p = work / "scene" / "scene.json"
-    p.write_bytes(text)
+    p.write_bytes(_mutated_json(SCENE, data.draw))
     confine = data.draw(st.booleans())
     spec = _outcome(property_cases, "scene.json", lambda: load_scene(p, confine=confine))
     if spec is not None:
@@ -345,6 +349,36 @@ def prop_scene_json_mutations(work, property_cases, data):
 
 
 test_scene_json_mutations, test_scene_json_mutations_robust = prop_scene_json_mutations
+
+
+# --- interactions.json -------------------------------------------------------------------------------
+RECORDED = {"format_version": 1, "up": "z", "interactions": [
+    {"before": "b.ply", "after": "a.ply", "contact_before": [0.1, 0.0, 0.5], "contact_after": [0.1, -0.2, 0.5],
+     "eyes_before": [[1.0, 0.0, 1.0]], "eyes_after": [[1.0, 0.0, 1.0]],
+     "contact_path": [[0.1, 0.0, 0.5], [0.12, -0.1, 0.5], [0.1, -0.2, 0.5]]}]}
+
+
+@_suite(120, st.data())
+def prop_interactions_json_mutations(work, property_cases, data):
+    from houseditto.pipeline.recorded import load_interactions
+
+    folder = work / "recorded"
+    if not (folder / "a.ply").exists():
+        folder.mkdir(exist_ok=True)
+        xyz = np.random.default_rng(0).uniform(-0.5, 0.5, (40, 3)).astype(np.float32)
+        for name in ("a.ply", "b.ply"):
+            (folder / name).write_bytes(ply_bytes([vertex_element(xyz)]))
+    (folder / "interactions.json").write_bytes(_mutated_json(RECORDED, data.draw))
+    loaded = _outcome(property_cases, "interactions.json", lambda: load_interactions(folder))
+    for rec in loaded or ():
+        _valid_cloud(rec.before.cloud)
+        for v in (rec.contact_before, rec.contact_after):
+            assert v.shape == (3,) and np.isfinite(v).all()
+        for v in (rec.before.eyes, rec.after.eyes, rec.contact_path):
+            assert v is None or (v.ndim == 2 and v.shape[1] == 3 and len(v) and np.isfinite(v).all())
+
+
+test_interactions_json_mutations, test_interactions_json_mutations_robust = prop_interactions_json_mutations
 
 
 # --- URDF --------------------------------------------------------------------------------------------

@@ -165,7 +165,16 @@ def test_recorded_input_errors_name_the_file(tmp_path):
     from houseditto.pipeline.recorded import load_interactions
 
     (tmp_path / "interactions.json").write_text('{"format_version": 1, "interactions": [{"before": "a.ply"}]}')
+    with pytest.raises(InputFileError, match=r"interaction 0: missing required key\(s\) \['after', 'contact_before'"):
+        load_interactions(tmp_path)
+    rec = {"before": "a.ply", "after": "b.ply", "contact_before": [0, 0, 1], "contact_after": [0, 0.1, 1]}
+    (tmp_path / "interactions.json").write_text(json.dumps({"format_version": 1, "interactions": [rec]}))
     with pytest.raises(InputFileError, match=r"a\.ply"):
+        load_interactions(tmp_path)
+    # a typo is an error, not a silently dropped key
+    (tmp_path / "interactions.json").write_text(json.dumps({"format_version": 1, "interactions": [
+        {**rec, "eyes_befor": [[0, 0, 1]]}]}))
+    with pytest.raises(InputFileError, match=r"interaction 0: unknown key\(s\) \['eyes_befor'\]"):
         load_interactions(tmp_path)
     (tmp_path / "interactions.json").write_text("{oops")
     with pytest.raises(InputFileError, match=r"interactions\.json: not valid JSON"):
@@ -174,13 +183,15 @@ def test_recorded_input_errors_name_the_file(tmp_path):
     for rec in doc["interactions"]:
         rec["before"], rec["after"] = (str(EXAMPLE / "interactions" / rec[k]) for k in ("before", "after"))
     doc["interactions"][0]["eyes_before"] = [[0.0, 1.0, 2.0]]
+    doc["interactions"][0]["contact_path"] = [[0.0, 1.0, 2.0], [0.5, 1.0, 2.5]]
     (tmp_path / "interactions.json").write_text(json.dumps(doc))
-    # y up: the camera positions are turned z up like the clouds; the other clouds carry none
+    # y up: the camera positions and the hand's path are turned z up like the clouds; the others carry none
     loaded = load_interactions(tmp_path)
     assert loaded[0].before.eyes.tolist() == [[0.0, -2.0, 1.0]] and loaded[0].after.eyes is None
+    assert loaded[0].contact_path.tolist() == [[0.0, -2.0, 1.0], [0.5, -2.5, 1.0]] and loaded[1].contact_path is None
     doc["interactions"][0]["eyes_before"] = [[0.0, 1.0]]
     (tmp_path / "interactions.json").write_text(json.dumps(doc))
-    with pytest.raises(InputFileError, match=r"interaction 0: eyes_before must be a non-empty list"):
+    with pytest.raises(InputFileError, match=r"interaction 0: eyes_before\[0\] must be a list of 3 numbers"):
         load_interactions(tmp_path)
 
 

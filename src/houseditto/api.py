@@ -18,6 +18,7 @@ through :class:`houseditto.robot.Robot` (``observe``, ``pull``, ``reset``) and
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -78,12 +79,15 @@ def scan_hotspots(scan, up: str = "z", level: bool = False, cfg: SystemConfig = 
 
 
 def estimate_joint(before_xyz, after_xyz, contact_before, contact_after, before_rgb=None, after_rgb=None,
-                   eyes_before=None, eyes_after=None, cfg: SystemConfig = DEFAULT, estimator=None):
+                   eyes_before=None, eyes_after=None, cfg: SystemConfig = DEFAULT, estimator=None,
+                   contact_path=None):
     """The joint of one pull from two partial clouds of the part's surroundings, before and after it
     moved: ``before_xyz`` (N, 3), ``after_xyz`` (M, 3) m, world frame z up; ``contact_before`` /
     ``contact_after`` (3,): where the hand or gripper touched the part and where that point ended up;
     ``*_rgb`` colours in [0, 1] (default grey); ``eyes_*`` (V, 3): positions of the cameras each cloud
-    was fused from (with them the geometric stage also reasons about free space). Returns a
+    was fused from (with them the geometric stage also reasons about free space); ``contact_path``
+    (K, 3): the contact's positions along the way, the hand's trajectory (with it a hinge is held to
+    the arc the hand swept). Returns a
     :class:`~houseditto.types.JointEstimate` (type, unit axis, pivot, observed state, mobile masks
     over each cloud; the axis turned so that the state is the opening the contact's motion shows).
     ``estimator``: one from :func:`~houseditto.pipeline.system.load_estimator`,
@@ -101,5 +105,11 @@ def estimate_joint(before_xyz, after_xyz, contact_before, contact_after, before_
     (bx, brgb), (ax, argb) = cloud(before_xyz, before_rgb, "before_xyz"), cloud(after_xyz, after_rgb, "after_xyz")
     c0, c1 = (np.asarray(c, np.float64).reshape(3) for c in (contact_before, contact_after))
     eyes = None if eyes_before is None or eyes_after is None else (eyes_before, eyes_after)
+    trail = None
+    if contact_path is not None:
+        trail = np.asarray(contact_path, np.float64)
+        if trail.ndim != 2 or trail.shape[1] != 3 or len(trail) == 0 or not np.isfinite(trail).all():
+            raise ValueError(f"contact_path must be a non-empty (K, 3) array of finite coordinates, got {trail.shape}")
     estimator = estimator or load_estimator(cfg)
-    return orient_opening(estimator.estimate(Interaction.of_arrays(bx, brgb, ax, argb, c0, c1, eyes), c0), c0, c1)
+    interaction = replace(Interaction.of_arrays(bx, brgb, ax, argb, c0, c1, eyes), contact_path=trail)
+    return orient_opening(estimator.estimate(interaction, c0), c0, c1)

@@ -10,7 +10,10 @@
 moved (PLY, PCD or NPZ; paths relative to ``DIR``); ``contact_*``: where the hand touched the part
 and where that point ended up; optional ``eyes_before``/``eyes_after``: the positions ([[x, y, z],
 ...]) of the cameras each cloud was fused from — with them the geometric stage also uses where the
-cameras saw empty space (a part pulled out of view is still segmented whole). ``up`` ("z" or "y")
+cameras saw empty space (a part pulled out of view is still segmented whole); optional
+``contact_path``: the contact's positions along the way ([[x, y, z], ...], the hand's trajectory) —
+with it a hinge's axis is taken from the arc the hand swept when the clouds leave it tilted. Any
+other key is an error. ``up`` ("z" or "y")
 must match the scan's. Each interaction is estimated like a robot's (network + geometric stage);
 interactions of the same part merge.
 """
@@ -22,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from houseditto.errors import InputFileError
 from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.scene_model import DiscoveredPart
 from houseditto.robot import Interaction, Observation
@@ -31,60 +33,48 @@ RECORDED_FORMAT_VERSION = 1
 log = logging.getLogger("houseditto")
 
 
-def _point(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray:
+_RECORD_KEYS = ("before", "after", "contact_before", "contact_after")
+_OPTIONAL_RECORD_KEYS = ("eyes_before", "eyes_after", "contact_path")
+
+
+def _points(path: Path, value, what: str, up: str, n: int | None = None) -> np.ndarray:
+    """``value`` as (M, 3) finite points (``n`` given: exactly one point, (3,)), turned z up."""
+    from houseditto.io_utils import as_points, as_vec3
     from houseditto.scan_io import to_z_up
 
-    try:
-        v = np.asarray(rec[key], dtype=np.float64)
-    except KeyError:
-        raise InputFileError(path, f"interaction {i}: missing {key!r}") from None
-    except (TypeError, ValueError):
-        raise InputFileError(path, f"interaction {i}: {key} must be 3 numbers") from None
-    if v.shape != (3,) or not np.isfinite(v).all():
-        raise InputFileError(path, f"interaction {i}: {key} must be 3 finite numbers, got {rec[key]!r}")
-    return to_z_up(v[None], up)[0]
-
-
-def _eyes(path: Path, i: int, rec: dict, key: str, up: str) -> np.ndarray | None:
-    from houseditto.scan_io import to_z_up
-
-    if key not in rec:
-        return None
-    try:
-        v = np.asarray(rec[key], dtype=np.float64)
-    except (TypeError, ValueError):
-        v = np.zeros((0, 0))
-    if v.ndim != 2 or v.shape[1:] != (3,) or len(v) == 0 or not np.isfinite(v).all():
-        raise InputFileError(path, f"interaction {i}: {key} must be a non-empty list of [x, y, z] camera positions")
-    return to_z_up(v, up)
+    pts = as_vec3(value, path, what)[None] if n == 1 else as_points(value, path, what)
+    pts = to_z_up(pts, up)
+    return pts[0] if n == 1 else pts
 
 
 def load_interactions(folder: str | Path, frame=None) -> list[Interaction]:
-    """Read ``folder/interactions.json`` and the clouds it names; problems raise :class:`InputFileError`.
-    ``frame`` (a :class:`~houseditto.scan_io.frame.InputFrame`, the scan's): clouds, contacts and
-    camera positions are mapped into its world frame (units fixed, floor level at z = 0)."""
-    from houseditto.io_utils import read_json_document
+    """Read ``folder/interactions.json`` and the clouds it names; problems raise
+    :class:`~houseditto.errors.InputFileError` (an unknown key too: a typo must not silently drop
+    what it names). ``frame`` (a :class:`~houseditto.scan_io.frame.InputFrame`, the scan's): clouds,
+    contacts, camera positions and the contact's path are mapped into its world frame (units fixed,
+    floor level at z = 0)."""
+    from houseditto.io_utils import as_list, as_str, read_json_document, require_keys
     from houseditto.scan_io import read_cloud_file
 
     folder = Path(folder)
     path = folder / "interactions.json" if folder.is_dir() else folder
     doc = read_json_document(path, RECORDED_FORMAT_VERSION, "no such file (expected DIR/interactions.json)")
-    up = doc.get("up", "z")
-    if up not in ("z", "y"):
-        raise InputFileError(path, f"up must be 'z' or 'y', got {up!r}")
-    recs = doc.get("interactions")
-    if not isinstance(recs, list) or not recs:
-        raise InputFileError(path, "'interactions' must be a non-empty list")
+    require_keys(doc, path, required=("format_version", "interactions"), optional=("up",))
+    up = as_str(doc.get("up", "z"), path, "up", choices=("z", "y"))
+    recs = as_list(doc["interactions"], path, "'interactions'", nonempty=True)
     out = []
     for i, rec in enumerate(recs):
+        where = f"interaction {i}"
+        require_keys(rec, path, required=_RECORD_KEYS, optional=_OPTIONAL_RECORD_KEYS, where=where)
         seen = []
         for key in ("before", "after"):
-            if key not in rec:
-                raise InputFileError(path, f"interaction {i}: missing {key!r}")
-            cloud = read_cloud_file(path.parent / rec[key], up)
-            seen.append(Observation(cloud, _eyes(path, i, rec, f"eyes_{key}", up)))
-        out.append(Interaction(*seen, _point(path, i, rec, "contact_before", up),
-                               _point(path, i, rec, "contact_after", up)))
+            cloud = read_cloud_file(path.parent / as_str(rec[key], path, f"{where}: {key}", nonempty=True), up)
+            eyes = rec.get(f"eyes_{key}")
+            seen.append(Observation(cloud, None if eyes is None else _points(path, eyes, f"{where}: eyes_{key}", up)))
+        c0, c1 = (_points(path, rec[k], f"{where}: {k}", up, n=1) for k in ("contact_before", "contact_after"))
+        trail = rec.get("contact_path")
+        trail = None if trail is None else _points(path, trail, f"{where}: contact_path", up)
+        out.append(Interaction(*seen, c0, c1, trail))
     return out if frame is None else [_to_world(rec, frame) for rec in out]
 
 
@@ -95,8 +85,9 @@ def _to_world(rec: Interaction, frame) -> Interaction:
         eyes = None if o.eyes is None else frame.to_world(o.eyes)
         return Observation(PointCloud(frame.to_world(o.cloud.xyz), o.cloud.rgb), eyes)
 
+    trail = None if rec.contact_path is None else frame.to_world(rec.contact_path)
     return Interaction(obs(rec.before), obs(rec.after), frame.to_world(rec.contact_before[None])[0],
-                       frame.to_world(rec.contact_after[None])[0])
+                       frame.to_world(rec.contact_after[None])[0], trail)
 
 
 def estimate_recorded(interactions: list[Interaction], estimator, cfg: ExploreConfig) -> list[DiscoveredPart]:

@@ -63,7 +63,8 @@ def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes, arc
     (:func:`refit_from`) and held again, when that refit is acceptable. Returns (fit, mobile_before,
     mobile_after, screw)."""
     def hold(s):
-        return held_by_contact(s, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m, arc)
+        return held_by_contact(s, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m, arc,
+                               cfg.contact_arc_floor_m, cfg.contact_arc_scatter)
 
     held = hold(screw)
     if held.joint_type == PRISMATIC or cfg.contact_refit_deg is None or \

@@ -40,6 +40,13 @@ class GeometryConfig:
     """A hinge is held to the contact's path (the hand's trajectory, when recorded) when the path bows
     at least this far (m) from its chord: a turn of ~40° at 0.4 m from the hinge, where the arc's
     plane is pinned by a few mm of hand error to a few degrees. None: the path is not used."""
+    contact_arc_floor_m: float = 0.001
+    """A hinge fit stands against the path's arc when the path's points spread along its axis by at
+    most the larger of this (m: an arm's encoders place the hand to ~1 mm; the simulator's, exactly)
+    ..."""
+    contact_arc_scatter: float = 3.0
+    """... and this many times the path's RMS scatter about its own arc (the hand's noise, as the path
+    shows it: a noisy hand's arc is trusted less)."""
     contact_refit_deg: float | None = 5.0
     """A hinge the contact turned by more than this (deg) was fitted wrong, and its line with it: the
     motion is refit from the held joint (and held again) when that refit is acceptable (a wardrobe

@@ -17,8 +17,11 @@ the chord (a kitchen door opened 97° in one pull at depth σ 5 mm, seen edge on
 off with its line through the true hinge). The contact's path (the hand's trajectory) takes it away:
 about a hinge the whole path lies in one plane normal to the axis, on a circle about it. When the
 path bows at least ``contact_min_bow_m`` from its chord and lies on a circle within the tolerance
-(:func:`arc_of`), a hinge whose axis the path's points spread along by more than the tolerance takes
-the arc's normal as its axis and the arc's centre as its pivot; a slide takes the arc's hinge (a
+(:func:`arc_of`), a hinge whose axis the path's points spread along by more than the hand's noise
+(``contact_arc_floor_m``, or ``contact_arc_scatter`` times the path's own scatter about its arc) takes
+the arc's normal as its axis and the arc's centre as its pivot (validation source scene_04: a
+microwave door opened 95° in one pull, its fit 3.9° off and its path spread 4 mm along that axis —
+within the chord's 5 mm); a slide takes the arc's hinge (a
 slide moves its contact straight, so the fit misread a turn).
 """
 
@@ -46,11 +49,13 @@ def contact_violation_m(screw: Screw, c0: np.ndarray, c1: np.ndarray) -> float:
 class Arc:
     """The contact's path as a turn about one line: ``normal`` (3,) unit, normal to the path's plane
     (the hinge's direction, either sign); ``centre`` (3,) m, the circle's centre (a point of the
-    hinge); ``points`` (K, 3) m, the path, ends included."""
+    hinge); ``points`` (K, 3) m, the path, ends included; ``scatter_m``: the points' RMS distance
+    from that plane and circle (the hand's noise, as this path shows it)."""
 
     normal: np.ndarray
     centre: np.ndarray
     points: np.ndarray
+    scatter_m: float
 
     def hinge(self) -> Screw:
         """The turn from the path's first point to its last as a revolute screw (axis signed so the
@@ -85,19 +90,24 @@ def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, t
     off_plane = np.abs((pts - mean) @ basis[2])
     if max(off_circle.max(), off_plane.max()) > tolerance_m:
         return None
-    return Arc(basis[2], mean + centre @ basis[:2], pts)
+    scatter = float(np.sqrt(np.mean(off_circle ** 2 + off_plane ** 2)))
+    return Arc(basis[2], mean + centre @ basis[:2], pts, scatter)
 
 
 def held_by_contact(screw: Screw, c0: np.ndarray, c1: np.ndarray, min_chord_m: float,
-                    tolerance_m: float, arc: Arc | None = None) -> Screw:
+                    tolerance_m: float, arc: Arc | None = None, arc_floor_m: float = 0.0,
+                    arc_scatter: float = 0.0) -> Screw:
     """``screw`` moved onto the contact's constraint (module docstring) when the chord from ``c0`` to
     ``c1`` (3,) m is at least ``min_chord_m`` long and breaks it by more than ``tolerance_m``; else
-    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a hinge is held to it instead,
-    and a slide becomes the arc's hinge: a slide moves its contact straight."""
+    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a hinge is held to it instead —
+    unless the path's points spread along the hinge's axis by at most ``arc_floor_m`` or
+    ``arc_scatter`` times the arc's own scatter, whichever is larger (the fit agrees with the hand
+    within the hand's noise) — and a slide becomes the arc's hinge: a slide moves its contact straight."""
     if arc is not None:
         if screw.joint_type == PRISMATIC:
             return arc.hinge()
-        if np.abs((arc.points - np.asarray(c0, np.float64)) @ screw.axis).max() <= tolerance_m:
+        spread = np.abs((arc.points - np.asarray(c0, np.float64)) @ screw.axis).max()
+        if spread <= max(arc_floor_m, arc_scatter * arc.scatter_m):
             return screw
         return replace(screw, axis=arc.normal * np.sign(np.dot(arc.normal, screw.axis) + 1e-12), pivot=arc.centre)
     c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
