@@ -245,3 +245,40 @@ def test_a_part_merged_from_three_looks_takes_the_consensus_of_their_fits():
         book.add(look(height, tilt))
     assert len(book.parts) == 1 and len(book.parts[0].interactions) == 3
     assert np.rad2deg(axis_angle_error(book.parts[0].axis, hinge)) < 1.0
+
+
+def test_a_part_whose_hand_swept_an_arc_is_a_hinge_and_keeps_apart_from_a_slide_below_it():
+    """An oven flap turned 51° (its fit just failed acceptance, but the hand swept an arc), then 16°
+    more read as a 12 cm slide straight down (an accepted fit): the part is the flap's hinge. Without
+    the arc the accepted fit decides. And a hinge known by its arc does not merge into the drawer
+    below it, however much their segments overlap; with neither type known it would."""
+    from houseditto.pipeline.loop.partbook import find_same_part
+    from houseditto.pipeline.loop.rounds import Round, joint_type_of, part_from_rounds
+    from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord
+    from houseditto.robot import Interaction
+    from houseditto.types import JointEstimate
+
+    rng = np.random.default_rng(2)
+    xyz = np.c_[np.zeros(200), rng.uniform(0, 0.5, 200), rng.uniform(0.3, 0.7, 200)]  # the flap, x = 0
+    mask = np.ones(len(xyz), bool)
+    seen = Interaction.of_arrays(xyz, np.zeros_like(xyz), xyz, np.zeros_like(xyz), xyz[0], xyz[0])
+    flap = JointEstimate("revolute", np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 0.3]), 0.9, mask, mask,
+                         "geometry, unaccepted", 1.0, swept_arc=True)
+    slide = JointEstimate("prismatic", np.array([0.0, 0.0, -1.0]), np.zeros(3), 0.12, mask, mask, "geometry", 1.0)
+    rounds = [Round(flap, seen, None), Round(slide, seen, None)]
+    assert joint_type_of(rounds) == "revolute"
+    part = part_from_rounds(rounds, 0, ExploreConfig())
+    assert part.joint_type == "revolute" and np.rad2deg(axis_angle_error(part.axis, flap.axis)) < 1e-6
+    no_arc = [Round(replace(flap, swept_arc=False), seen, None), Round(slide, seen, None)]
+    assert joint_type_of(no_arc) == "prismatic"
+
+    def found(joint_type, source, swept_arc):
+        axis = np.array([0.0, 1.0, 0.0]) if joint_type == "revolute" else np.array([-1.0, 0.0, 0.0])
+        c = xyz[0]
+        record = InteractionRecord(c, axis, axis, c, c, 0.5, joint_type, axis, np.zeros(3), source, swept_arc)
+        return DiscoveredPart(0, joint_type, axis, np.zeros(3), (0.0, 0.5), xyz.astype(np.float32),
+                              xyz.astype(np.float32), 0.5, source, interactions=[record])
+
+    drawer = found("prismatic", "geometry", False)
+    assert find_same_part(found("revolute", "geometry, unaccepted", True), [drawer], ExploreConfig()) is None
+    assert find_same_part(found("revolute", "geometry, unaccepted", False), [drawer], ExploreConfig()) == 0
