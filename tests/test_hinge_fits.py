@@ -75,7 +75,7 @@ def test_a_hinge_fitted_far_off_is_refit_from_the_joint_the_contact_holds():
     errors = []
     for refit_deg in (None, cfg.contact_refit_deg):
         c = replace(cfg, contact_refit_deg=refit_deg)
-        *_, held = _held(wrong, mask, mask, _screw(wrong, b, mask, c0, c), b, a, c0, c1, c, None)
+        *_, held = _held(wrong, mask, mask, _screw(wrong, b, mask, c0, c), b, a, c0, c1, c, None, None)
         foot = closest_point_on_line(b[mask].mean(axis=0), held.pivot, held.axis)
         errors.append(float(np.linalg.norm(foot[:2] - HINGE[:2])))
         assert np.degrees(np.arccos(abs(held.axis[2]))) < 0.5
