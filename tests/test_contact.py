@@ -5,7 +5,7 @@ from scipy.spatial.transform import Rotation
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, closest_point_on_line
 from houseditto.geometry import Screw
-from houseditto.pipeline.geometric.contact import arc_of, contact_violation_m, held_by_contact
+from houseditto.pipeline.geometric.contact import arc_of, contact_violation_m, held_by_contact, refuted_hinge
 
 HINGE = np.array([0.0, 0.0, 1.0])
 PIVOT = np.array([1.0, 2.0, 0.5])
@@ -129,12 +129,50 @@ def test_a_hinge_fit_stands_within_the_hands_noise_about_its_arc():
     fit = Screw(REVOLUTE, _tilted(HINGE, sideways, 1.0), PIVOT, np.deg2rad(97))
     exact = arc_of(path, c0, c1, 0.02, 0.005)
     assert exact.scatter_m < 1e-9
-    # the exact hand: a fit 1° off spreads its path ~5 mm along its axis, past a 1 mm floor
-    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, exact, 0.001, 3.0).axis,
+    # the exact hand: 1 mm of noise over a 13.5 cm bow tilts the arc by 0.42°, and a fit 1° off is
+    # more than twice that off the arc: held to it
+    assert 0.13 < exact.bow_m < 0.14 and abs(np.rad2deg(exact.tilt_rad(0.001, 3.0)) - 0.42) < 0.01
+    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, exact, 0.001, 3.0, 2.0).axis,
                                        HINGE)) < 1e-6
-    # a hand scattered ~2.5 mm about its arc: the same fit agrees with it within 3x that, and stands
+    # a hand scattered ~2.5 mm about its arc tilts it by ~3°: the same fit agrees within that, and stands
     wobble = np.random.default_rng(0).normal(0.0, 0.0025, path.shape)
     wobble[[0, -1]] = 0.0
     noisy = arc_of(path + wobble, c0, c1, 0.02, 0.01)
     assert 0.0015 < noisy.scatter_m < 0.004
-    assert held_by_contact(fit, c0, c1, 0.03, 0.01, noisy, 0.001, 3.0) is fit
+    assert held_by_contact(fit, c0, c1, 0.03, 0.01, noisy, 0.001, 3.0, 2.0) is fit
+
+
+def test_an_arc_that_bows_little_does_not_tilt_a_good_fit():
+    # a fridge door turned 31° at 0.55 m bows 2.0 cm; a hand 1 mm off the path's plane at its middle
+    # tilts the arc ~2.7°, while the fit is 0.5° off: the arc is trusted for the type, not the axis
+    path = _door_path(31.0, 0.55)
+    c0, c1 = path[0], path[-1]
+    sideways = np.cross(HINGE, (c1 - c0) / np.linalg.norm(c1 - c0))
+    bent = path + np.outer(np.sin(np.linspace(0.0, np.pi, len(path))), 0.001 * HINGE)
+    arc = arc_of(bent, c0, c1, 0.02, 0.005)
+    assert arc is not None and 0.02 < arc.bow_m < 0.021
+    assert np.rad2deg(axis_angle_error(arc.normal, HINGE)) > 2.0
+    fit = Screw(REVOLUTE, _tilted(HINGE, sideways, 0.5), PIVOT, np.deg2rad(31))
+    assert held_by_contact(fit, c0, c1, 0.03, 0.005, arc, 0.001, 3.0, 2.0) is fit
+    # trusted at once (no allowance for the hand's noise), the arc would have tilted it
+    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, arc).axis, HINGE)) > 2.0
+
+
+def test_a_straight_path_refutes_a_hinge_that_would_have_bowed_it():
+    # a drawer pulled 30 cm straight, fitted as a 17° turn about a line 1 m away: that turn bows the
+    # contact 1.1 cm from its chord, the hand kept within 1 mm of it
+    c0, c1 = np.array([0.0, 0.0, 0.5]), np.array([0.0, -0.3, 0.5])
+    line = np.linspace(c0, c1, 17) + np.outer(np.sin(np.linspace(0.0, np.pi, 17)), [0.001, 0.0, 0.0])
+    hinge = Screw(REVOLUTE, HINGE, np.array([-1.0, -0.15, 0.5]), np.deg2rad(17.0))
+    assert refuted_hinge(hinge, line, c0, c1, 0.005)
+    slide = held_by_contact(hinge, c0, c1, 0.03, 0.005, path=line)
+    assert slide.joint_type == PRISMATIC and np.rad2deg(axis_angle_error(slide.axis, c1 - c0)) < 1e-6
+    assert abs(slide.state - 0.3) < 1e-9
+    # a small turn (a 15° door at 0.4 m bows 3 mm) is not refuted by its own path, nor a hinge by a
+    # path that bowed as it predicts
+    door = _door_path(15.0)
+    small = Screw(REVOLUTE, HINGE, PIVOT, np.deg2rad(15.0))
+    assert not refuted_hinge(small, door, door[0], door[-1], 0.005)
+    assert held_by_contact(small, door[0], door[-1], 0.03, 0.005, path=door) is small
+    wide = _door_path(60.0)
+    assert not refuted_hinge(Screw(REVOLUTE, HINGE, PIVOT, np.deg2rad(60.0)), wide, wide[0], wide[-1], 0.005)

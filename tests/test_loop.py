@@ -162,6 +162,30 @@ def test_two_disagreeing_fits_are_settled_by_the_unaccepted_one_then_by_the_late
     assert np.allclose(consensus_round([right, tilted], np.zeros(3), cfg, [far]).axis, tilted.axis)
 
 
+def test_a_round_whose_arc_pins_the_hinge_decides_alone():
+    """A dishwasher door: its first round held to an arc that pins the hinge to 0.4°, two refinement
+    rounds seen out of view tilted 1.7° and 4.7°, one with an arc too loose to pin it (3°): the part's
+    axis is the pinned round's; without the rule (``consensus_arc_tilt_deg=None``) the tilted rounds pull it off."""
+    from houseditto.pipeline.loop.rounds import consensus_round
+    from houseditto.types import JointEstimate
+
+    mask = np.ones(4, bool)
+
+    def fit(deg, tilt=None):
+        axis = np.array([1.0, 0.0, np.tan(np.deg2rad(deg))])
+        return JointEstimate("revolute", axis / np.linalg.norm(axis), np.zeros(3), 0.5, mask, mask, "geometry", 1.0,
+                             arc_tilt_deg=tilt)
+
+    rounds = [fit(0.0, 0.4), fit(1.7), fit(4.7, 3.0)]
+    x = np.array([1.0, 0.0, 0.0])
+    assert np.rad2deg(axis_angle_error(consensus_round(rounds, np.zeros(3), ExploreConfig()).axis, x)) < 1e-6
+    loose = consensus_round(rounds, np.zeros(3), ExploreConfig(consensus_arc_tilt_deg=None))
+    assert np.rad2deg(axis_angle_error(loose.axis, x)) > 1.0
+    # no round pinned: every round counts, as before
+    unpinned = [fit(0.0), fit(1.7), fit(4.7, 3.0)]
+    assert np.rad2deg(axis_angle_error(consensus_round(unpinned, np.zeros(3), ExploreConfig()).axis, x)) > 1.0
+
+
 def test_one_round_with_its_hinge_line_far_off_does_not_move_the_parts_line():
     """Four rounds agree on a flap's axis; three put its line within 1.5 cm, the fourth 26 cm off (its
     axis held to the contact, not its line): the part's line stays within 1.5 cm."""
@@ -263,19 +287,20 @@ def test_a_part_whose_hand_swept_an_arc_is_a_hinge_and_keeps_apart_from_a_slide_
     mask = np.ones(len(xyz), bool)
     seen = Interaction.of_arrays(xyz, np.zeros_like(xyz), xyz, np.zeros_like(xyz), xyz[0], xyz[0])
     flap = JointEstimate("revolute", np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 0.3]), 0.9, mask, mask,
-                         "geometry, unaccepted", 1.0, swept_arc=True)
+                         "geometry, unaccepted", 1.0, arc_tilt_deg=0.5)
     slide = JointEstimate("prismatic", np.array([0.0, 0.0, -1.0]), np.zeros(3), 0.12, mask, mask, "geometry", 1.0)
     rounds = [Round(flap, seen, None), Round(slide, seen, None)]
     assert joint_type_of(rounds) == "revolute"
     part = part_from_rounds(rounds, 0, ExploreConfig())
     assert part.joint_type == "revolute" and np.rad2deg(axis_angle_error(part.axis, flap.axis)) < 1e-6
-    no_arc = [Round(replace(flap, swept_arc=False), seen, None), Round(slide, seen, None)]
+    no_arc = [Round(replace(flap, arc_tilt_deg=None), seen, None), Round(slide, seen, None)]
     assert joint_type_of(no_arc) == "prismatic"
 
     def found(joint_type, source, swept_arc):
         axis = np.array([0.0, 1.0, 0.0]) if joint_type == "revolute" else np.array([-1.0, 0.0, 0.0])
         c = xyz[0]
-        record = InteractionRecord(c, axis, axis, c, c, 0.5, joint_type, axis, np.zeros(3), source, swept_arc)
+        record = InteractionRecord(c, axis, axis, c, c, 0.5, joint_type, axis, np.zeros(3), source,
+                                   0.5 if swept_arc else None)
         return DiscoveredPart(0, joint_type, axis, np.zeros(3), (0.0, 0.5), xyz.astype(np.float32),
                               xyz.astype(np.float32), 0.5, source, interactions=[record])
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from houseditto.pipeline.loop.config import ExploreConfig
 from houseditto.pipeline.loop.queue import spread_order
 from houseditto.pipeline.loop.rounds import orient_opening
 from houseditto.pipeline.loop.trial import cloud_changed
-from houseditto.pipeline.scene_model import DiscoveredPart, SceneModel, group_objects, near_segments
+from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord, SceneModel, group_objects, near_segments
 from houseditto.types import JointEstimate
 
 
@@ -56,6 +57,18 @@ def test_scene_model_roundtrip_and_bad_files(tmp_path):
     (tmp_path / "articulation.json").write_text("{")
     with pytest.raises(InputFileError, match="not valid JSON"):
         SceneModel.load(tmp_path)
+
+
+def test_interaction_records_keep_the_arcs_tilt_and_read_the_older_flag():
+    c = np.array([0.1, 0.2, 0.3])
+    rec = InteractionRecord(c, c, c, c, c, 0.5, "revolute", np.array([0.0, 0.0, 1.0]), c, "geometry", 0.8123456789)
+    back = InteractionRecord.from_dict(json.loads(json.dumps(rec.to_dict())))
+    assert back.swept_arc and back.arc_tilt_deg == 0.812346
+    plain = InteractionRecord.from_dict(json.loads(json.dumps(replace(rec, arc_tilt_deg=None).to_dict())))
+    assert not plain.swept_arc
+    older = {k: v for k, v in rec.to_dict().items() if k != "arc_tilt_deg"}
+    assert InteractionRecord.from_dict({**older, "swept_arc": True}).arc_tilt_deg == 90.0  # a hinge, no axis pinned
+    assert not InteractionRecord.from_dict({**older, "swept_arc": False}).swept_arc
 
 
 def test_oriented_box_of_a_rotated_plate():

@@ -18,7 +18,6 @@ through :class:`houseditto.robot.Robot` (``observe``, ``pull``, ``reset``) and
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -96,20 +95,20 @@ def estimate_joint(before_xyz, after_xyz, contact_before, contact_after, before_
     from houseditto.pipeline.system import load_estimator
     from houseditto.robot import Interaction
 
-    def cloud(xyz, rgb, name):
+    def points(xyz, name):
         xyz = np.asarray(xyz, np.float64)
         if xyz.ndim != 2 or xyz.shape[1] != 3 or len(xyz) == 0 or not np.isfinite(xyz).all():
             raise ValueError(f"{name} must be a non-empty (N, 3) array of finite coordinates, got {xyz.shape}")
+        return xyz
+
+    def cloud(xyz, rgb, name):
+        xyz = points(xyz, name)
         return xyz, np.full(xyz.shape, GREY) if rgb is None else np.asarray(rgb, np.float64)
 
     (bx, brgb), (ax, argb) = cloud(before_xyz, before_rgb, "before_xyz"), cloud(after_xyz, after_rgb, "after_xyz")
     c0, c1 = (np.asarray(c, np.float64).reshape(3) for c in (contact_before, contact_after))
     eyes = None if eyes_before is None or eyes_after is None else (eyes_before, eyes_after)
-    trail = None
-    if contact_path is not None:
-        trail = np.asarray(contact_path, np.float64)
-        if trail.ndim != 2 or trail.shape[1] != 3 or len(trail) == 0 or not np.isfinite(trail).all():
-            raise ValueError(f"contact_path must be a non-empty (K, 3) array of finite coordinates, got {trail.shape}")
+    path = None if contact_path is None else points(contact_path, "contact_path")
     estimator = estimator or load_estimator(cfg)
-    interaction = replace(Interaction.of_arrays(bx, brgb, ax, argb, c0, c1, eyes), contact_path=trail)
+    interaction = Interaction.of_arrays(bx, brgb, ax, argb, c0, c1, eyes, path)
     return orient_opening(estimator.estimate(interaction, c0), c0, c1)

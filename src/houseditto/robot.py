@@ -41,13 +41,15 @@ class Interaction:
 
     @classmethod
     def of_arrays(cls, before_xyz, before_rgb, after_xyz, after_rgb, contact_before, contact_after,
-                  eyes: tuple | None = None) -> Interaction:
+                  eyes: tuple | None = None, contact_path=None) -> Interaction:
         """An interaction from bare arrays: clouds (N, 3) xyz metres and rgb in [0, 1], contacts (3,),
-        ``eyes`` the (before, after) camera positions (V, 3) or None."""
+        ``eyes`` the (before, after) camera positions (V, 3) or None, ``contact_path`` the contact's
+        positions along the pull (K, 3) or None."""
         eb, ea = (None, None) if eyes is None else (np.asarray(e, np.float64) for e in eyes)
         before, after = PointCloud(before_xyz, before_rgb), PointCloud(after_xyz, after_rgb)
+        path = None if contact_path is None else np.asarray(contact_path, np.float64)
         return cls(Observation(before, eb), Observation(after, ea), np.asarray(contact_before, np.float64),
-                   np.asarray(contact_after, np.float64))
+                   np.asarray(contact_after, np.float64), path)
 
     @property
     def eyes(self) -> tuple[np.ndarray, np.ndarray] | None:

@@ -329,7 +329,9 @@ class JointEstimate:
     'geometry, unaccepted': a fit that failed acceptance but explains the observed change better
     than the network's motion);
     ``fit_rmse_m`` / ``fit_inlier_ratio``: the geometric fit's quality (NaN when not run);
-    ``swept_arc``: the gripper contact's path was a turn about one line (the part is a hinge).
+    ``arc_tilt_deg``: when the gripper contact's path was a turn about one line (the part is a
+    hinge), how far (deg) that arc's axis may be off the true hinge (the hand's noise over the arc's
+    bow); None when it was not.
     """
 
     joint_type: str
@@ -342,4 +344,9 @@ class JointEstimate:
     type_confidence: float
     fit_rmse_m: float = float("nan")
     fit_inlier_ratio: float = float("nan")
-    swept_arc: bool = False
+    arc_tilt_deg: float | None = None
+
+    @property
+    def swept_arc(self) -> bool:
+        """The gripper contact's path was a turn about one line: the part is a hinge."""
+        return self.arc_tilt_deg is not None

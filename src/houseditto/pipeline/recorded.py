@@ -37,14 +37,13 @@ _RECORD_KEYS = ("before", "after", "contact_before", "contact_after")
 _OPTIONAL_RECORD_KEYS = ("eyes_before", "eyes_after", "contact_path")
 
 
-def _points(path: Path, value, what: str, up: str, n: int | None = None) -> np.ndarray:
-    """``value`` as (M, 3) finite points (``n`` given: exactly one point, (3,)), turned z up."""
+def _points(path: Path, value, what: str, up: str, single: bool = False) -> np.ndarray:
+    """``value`` as (M, 3) finite points (``single``: exactly one point, (3,)), turned z up."""
     from houseditto.io_utils import as_points, as_vec3
     from houseditto.scan_io import to_z_up
 
-    pts = as_vec3(value, path, what)[None] if n == 1 else as_points(value, path, what)
-    pts = to_z_up(pts, up)
-    return pts[0] if n == 1 else pts
+    pts = to_z_up(as_vec3(value, path, what)[None] if single else as_points(value, path, what), up)
+    return pts[0] if single else pts
 
 
 def load_interactions(folder: str | Path, frame=None) -> list[Interaction]:
@@ -71,7 +70,7 @@ def load_interactions(folder: str | Path, frame=None) -> list[Interaction]:
             cloud = read_cloud_file(path.parent / as_str(rec[key], path, f"{where}: {key}", nonempty=True), up)
             eyes = rec.get(f"eyes_{key}")
             seen.append(Observation(cloud, None if eyes is None else _points(path, eyes, f"{where}: eyes_{key}", up)))
-        c0, c1 = (_points(path, rec[k], f"{where}: {k}", up, n=1) for k in ("contact_before", "contact_after"))
+        c0, c1 = (_points(path, rec[k], f"{where}: {k}", up, single=True) for k in ("contact_before", "contact_after"))
         trail = rec.get("contact_path")
         trail = None if trail is None else _points(path, trail, f"{where}: contact_path", up)
         out.append(Interaction(*seen, c0, c1, trail))

@@ -35,6 +35,9 @@ from houseditto.io_utils import atomic_save_npz, atomic_write_json, read_json_do
 ARTICULATION_FORMAT_VERSION = 1
 JSON_DECIMALS = 6
 """Decimals kept in ``articulation.json`` (µm, µrad): far below any sensor's resolution, and the file diffs stably."""
+UNKNOWN_ARC_TILT_DEG = 90.0
+"""The arc tilt of an interaction read from a file that kept only whether its contact swept an arc
+(``swept_arc``, before the tilt was kept): a hinge by its arc, an axis the arc does not pin."""
 
 
 def _vec(v) -> list[float]:
@@ -44,7 +47,7 @@ def _vec(v) -> list[float]:
 @dataclass
 class InteractionRecord:
     """One pull of a part and what was estimated from it (world frame; ``state`` rad or m;
-    ``swept_arc``: the gripper's contact turned about one line, so the part is a hinge)."""
+    ``arc_tilt_deg``: as :attr:`~houseditto.types.JointEstimate.arc_tilt_deg`)."""
 
     point: np.ndarray
     normal: np.ndarray
@@ -56,18 +59,27 @@ class InteractionRecord:
     axis: np.ndarray
     pivot: np.ndarray
     source: str
-    swept_arc: bool = False
+    arc_tilt_deg: float | None = None
+
+    @property
+    def swept_arc(self) -> bool:
+        """The gripper's contact turned about one line: the part is a hinge."""
+        return self.arc_tilt_deg is not None
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         for k in ("point", "normal", "direction", "contact_before", "contact_after", "axis", "pivot"):
             d[k] = _vec(d[k])
         d["state"] = round(float(self.state), JSON_DECIMALS)
+        if self.arc_tilt_deg is not None:
+            d["arc_tilt_deg"] = round(float(self.arc_tilt_deg), JSON_DECIMALS)
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> InteractionRecord:
         d = dict(d)
+        if "swept_arc" in d:  # files written before the arc's tilt was kept: an arc of unknown tilt
+            d["arc_tilt_deg"] = UNKNOWN_ARC_TILT_DEG if d.pop("swept_arc") else None
         for k in ("point", "normal", "direction", "contact_before", "contact_after", "axis", "pivot"):
             d[k] = np.asarray(d[k], dtype=np.float64)
         return cls(**d)

@@ -19,7 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from houseditto.conventions import PRISMATIC, axis_angle_error, unit
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, unit
 from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
 from houseditto.pipeline.geometric.contact import arc_of, held_by_contact
 from houseditto.pipeline.geometric.evidence import changed_points
@@ -57,18 +57,20 @@ def _screw(fit, b: np.ndarray, mob_b: np.ndarray, c0: np.ndarray, cfg: GeometryC
     return screw_from_motion(fit.rotation, fit.translation, centre, np.deg2rad(cfg.revolute_min_deg))
 
 
-def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes, arc):
-    """The fit and its screw held to the contact and its path's ``arc`` (:func:`held_by_contact`); a hinge
-    the contact turned by more than ``contact_refit_deg`` is refit from the held joint
-    (:func:`refit_from`) and held again, when that refit is acceptable. Returns (fit, mobile_before,
-    mobile_after, screw)."""
+def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes, arc, path=None):
+    """The fit and its screw held to the contact, its ``path`` (K, 3) and the path's ``arc``
+    (:func:`held_by_contact`); a joint the contact changed the type of, or a hinge it turned by more
+    than ``contact_refit_deg``, is refit from the held joint (:func:`refit_from`) and held again, when
+    that refit is acceptable. Returns (fit, mobile_before, mobile_after, screw)."""
     def hold(s):
         return held_by_contact(s, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m, arc,
-                               cfg.contact_arc_floor_m, cfg.contact_arc_scatter)
+                               cfg.contact_arc_floor_m, cfg.contact_arc_scatter, cfg.contact_arc_hold, path)
 
     held = hold(screw)
-    if held.joint_type == PRISMATIC or cfg.contact_refit_deg is None or \
-            axis_angle_error(held.axis, screw.axis) <= np.deg2rad(cfg.contact_refit_deg):
+    if cfg.contact_refit_deg is None:
+        return fit, mob_b, mob_a, held
+    turned = held.joint_type == REVOLUTE and axis_angle_error(held.axis, screw.axis) > np.deg2rad(cfg.contact_refit_deg)
+    if held.joint_type == screw.joint_type and not turned:
         return fit, mob_b, mob_a, held
     found = refit_from(b, a, *motion_of(held), c0, c1, cfg, eyes)
     if found is None or not acceptable(found[0], cfg):
@@ -90,7 +92,8 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
     arc = None
     if contact_path is not None and cfg.contact_min_bow_m is not None and cfg.contact_tolerance_m is not None:
         arc = arc_of(contact_path, c0, c1, cfg.contact_min_bow_m, cfg.contact_tolerance_m)
-    est = replace(est, swept_arc=arc is not None)
+    est = replace(est, arc_tilt_deg=None if arc is None else float(np.rad2deg(
+        arc.tilt_rad(cfg.contact_arc_floor_m, cfg.contact_arc_scatter))))
     r0, _ = motion_of(est)
     candidates = [(est.mobile_before, est.mobile_after, [r0]), (*changed_points(b, a, c0, c1, cfg), ())]
     found = fit_moving_part(b, a, c0, c1, candidates, cfg, eyes=eyes)
@@ -106,7 +109,7 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
         source = JointSource.UNACCEPTED_FIT  # a poor fit that still explains the scene better than the network's motion
     screw = _screw(fit, b, mob_b, c0, cfg)
     if cfg.contact_tolerance_m is not None:
-        fit, mob_b, mob_a, screw = _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg, eyes, arc)
+        fit, mob_b, mob_a, screw = _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg, eyes, arc, contact_path)
     return replace(est, joint_type=screw.joint_type, axis=screw.axis, pivot=screw.pivot, state=abs(screw.state),
                    mobile_before=mob_b, mobile_after=mob_a, source=source, fit_rmse_m=fit.rmse_m,
                    fit_inlier_ratio=fit.inlier_ratio)

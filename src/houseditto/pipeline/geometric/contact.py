@@ -17,12 +17,20 @@ the chord (a kitchen door opened 97° in one pull at depth σ 5 mm, seen edge on
 off with its line through the true hinge). The contact's path (the hand's trajectory) takes it away:
 about a hinge the whole path lies in one plane normal to the axis, on a circle about it. When the
 path bows at least ``contact_min_bow_m`` from its chord and lies on a circle within the tolerance
-(:func:`arc_of`), a hinge whose axis the path's points spread along by more than the hand's noise
-(``contact_arc_floor_m``, or ``contact_arc_scatter`` times the path's own scatter about its arc) takes
-the arc's normal as its axis and the arc's centre as its pivot (validation source scene_04: a
-microwave door opened 95° in one pull, its fit 3.9° off and its path spread 4 mm along that axis —
-within the chord's 5 mm); a slide takes the arc's hinge (a
-slide moves its contact straight, so the fit misread a turn).
+(:func:`arc_of`), the part is a hinge: a slide fit takes the arc's hinge (a slide moves its contact
+straight, so the fit misread a turn). The arc's plane is pinned only as well as the hand's noise
+allows over its bow: its axis may tilt by about noise / bow (:meth:`Arc.tilt_rad`; the noise is
+``contact_arc_floor_m`` or ``contact_arc_scatter`` times the path's own scatter, whichever is larger).
+A hinge fit that disagrees with the arc by more than ``contact_arc_hold`` times that tilt takes the
+arc's normal as its axis and the arc's centre as its pivot (validation source scene_04: a microwave
+door opened 95° in one pull, its fit 3.9° off, its arc's tilt 0.6°); within it, the fit stands
+(validation source scene_01: a fridge door's arc bowed 2.05 cm, 1 mm off its plane, and came out
+2.7° off where the fit was 0.5° off).
+
+A straight path says the opposite: a hinge fit whose contact would have bowed from the chord by more
+than the tolerance beyond what the path did, while the path kept within the tolerance of its chord
+(:func:`refuted_hinge`), misread a slide (validation source scene_06 at depth σ 10 mm: a drawer pulled
+30 cm straight, fitted as a 17° turn about a line 1 m off), and becomes the chord's slide.
 """
 
 from __future__ import annotations
@@ -31,7 +39,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from houseditto.conventions import PRISMATIC, REVOLUTE, unit
+from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, unit
 from houseditto.geometry import Screw
 
 
@@ -45,17 +53,26 @@ def contact_violation_m(screw: Screw, c0: np.ndarray, c1: np.ndarray) -> float:
     return abs(along)
 
 
+def bow_m(points: np.ndarray, c0: np.ndarray, c1: np.ndarray) -> float:
+    """How far (m) ``points`` (K, 3) stray from the line through ``c0`` and ``c1`` (3,) at most."""
+    chord = unit(np.asarray(c1, np.float64) - np.asarray(c0, np.float64))
+    rel = np.asarray(points, np.float64) - np.asarray(c0, np.float64)
+    return float(np.linalg.norm(rel - np.outer(rel @ chord, chord), axis=1).max())
+
+
 @dataclass(frozen=True)
 class Arc:
     """The contact's path as a turn about one line: ``normal`` (3,) unit, normal to the path's plane
     (the hinge's direction, either sign); ``centre`` (3,) m, the circle's centre (a point of the
     hinge); ``points`` (K, 3) m, the path, ends included; ``scatter_m``: the points' RMS distance
-    from that plane and circle (the hand's noise, as this path shows it)."""
+    from that plane and circle (the hand's noise, as this path shows it); ``bow_m``: the path's
+    largest distance from its chord."""
 
     normal: np.ndarray
     centre: np.ndarray
     points: np.ndarray
     scatter_m: float
+    bow_m: float
 
     def hinge(self) -> Screw:
         """The turn from the path's first point to its last as a revolute screw (axis signed so the
@@ -65,6 +82,11 @@ class Arc:
         axis = self.normal * np.sign(np.dot(turn, self.normal) + 1e-12)
         return Screw(REVOLUTE, axis, self.centre, float(np.arctan2(abs(np.dot(turn, axis)), np.dot(u0, u1))))
 
+    def tilt_rad(self, floor_m: float, scatter: float) -> float:
+        """How far (rad) the arc's normal may be off the true hinge: the hand's noise — the larger of
+        ``floor_m`` and ``scatter`` times the path's scatter — over the path's bow."""
+        return float(np.arctan2(max(floor_m, scatter * self.scatter_m), self.bow_m))
+
 
 def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, tolerance_m: float) -> Arc | None:
     """The contact's ``path`` (K, 3) m (with its ends ``c0``, ``c1`` (3,)) as an :class:`Arc`, when it
@@ -72,12 +94,10 @@ def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, t
     the fitted plane and circle; else None (too straight to say, or not a turn about one line)."""
     c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
     pts = np.vstack([c0[None], np.asarray(path, np.float64).reshape(-1, 3), c1[None]])
-    chord = c1 - c0
-    if np.linalg.norm(chord) < 1e-9:
+    if np.linalg.norm(c1 - c0) < 1e-9:
         return None
-    chord = chord / np.linalg.norm(chord)
-    rel = pts - c0
-    if np.linalg.norm(rel - np.outer(rel @ chord, chord), axis=1).max() < min_bow_m:
+    bow = bow_m(pts, c0, c1)
+    if bow < min_bow_m:
         return None
     mean = pts.mean(axis=0)
     basis = np.linalg.svd(pts - mean)[2]
@@ -91,31 +111,47 @@ def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, t
     if max(off_circle.max(), off_plane.max()) > tolerance_m:
         return None
     scatter = float(np.sqrt(np.mean(off_circle ** 2 + off_plane ** 2)))
-    return Arc(basis[2], mean + centre @ basis[:2], pts, scatter)
+    return Arc(basis[2], mean + centre @ basis[:2], pts, scatter, bow)
+
+
+def refuted_hinge(screw: Screw, path: np.ndarray, c0: np.ndarray, c1: np.ndarray, tolerance_m: float) -> bool:
+    """Whether the hand's ``path`` (K, 3) m from ``c0`` to ``c1`` (3,) refutes the hinge ``screw``:
+    the path kept within ``tolerance_m`` of its chord, and the hinge would have bowed the contact
+    from the chord (the sagitta of its turn) by more than ``tolerance_m`` beyond that."""
+    c0 = np.asarray(c0, np.float64)
+    pts = np.vstack([c0[None], np.asarray(path, np.float64).reshape(-1, 3), np.asarray(c1, np.float64)[None]])
+    seen = bow_m(pts, c0, c1)
+    radius = np.linalg.norm(np.cross(c0 - screw.pivot, screw.axis))
+    predicted = radius * (1.0 - np.cos(min(abs(screw.state), np.pi) / 2.0))
+    return seen <= tolerance_m and predicted > seen + tolerance_m
 
 
 def held_by_contact(screw: Screw, c0: np.ndarray, c1: np.ndarray, min_chord_m: float,
                     tolerance_m: float, arc: Arc | None = None, arc_floor_m: float = 0.0,
-                    arc_scatter: float = 0.0) -> Screw:
+                    arc_scatter: float = 0.0, arc_hold: float = 1.0, path: np.ndarray | None = None) -> Screw:
     """``screw`` moved onto the contact's constraint (module docstring) when the chord from ``c0`` to
     ``c1`` (3,) m is at least ``min_chord_m`` long and breaks it by more than ``tolerance_m``; else
-    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a hinge is held to it instead —
-    unless the path's points spread along the hinge's axis by at most ``arc_floor_m`` or
-    ``arc_scatter`` times the arc's own scatter, whichever is larger (the fit agrees with the hand
-    within the hand's noise) — and a slide becomes the arc's hinge: a slide moves its contact straight."""
+    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a hinge is held to it instead
+    when its axis is more than ``arc_hold`` times the arc's tilt (:meth:`Arc.tilt_rad` of
+    ``arc_floor_m``, ``arc_scatter``) off the arc's normal, and a slide becomes the arc's hinge: a
+    slide moves its contact straight. With a ``path`` (K, 3) that is no arc, a hinge the path refutes
+    (:func:`refuted_hinge`) becomes the chord's slide."""
+    c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
     if arc is not None:
         if screw.joint_type == PRISMATIC:
             return arc.hinge()
-        spread = np.abs((arc.points - np.asarray(c0, np.float64)) @ screw.axis).max()
-        if spread <= max(arc_floor_m, arc_scatter * arc.scatter_m):
+        if axis_angle_error(screw.axis, arc.normal) <= arc_hold * arc.tilt_rad(arc_floor_m, arc_scatter):
             return screw
         return replace(screw, axis=arc.normal * np.sign(np.dot(arc.normal, screw.axis) + 1e-12), pivot=arc.centre)
-    c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
     d = c1 - c0
     length = float(np.linalg.norm(d))
-    if length < min_chord_m or contact_violation_m(screw, c0, c1) <= tolerance_m:
+    if length < min_chord_m:
         return screw
     chord = d / length
+    if path is not None and screw.joint_type == REVOLUTE and refuted_hinge(screw, path, c0, c1, tolerance_m):
+        return Screw(PRISMATIC, chord, screw.pivot, length)
+    if contact_violation_m(screw, c0, c1) <= tolerance_m:
+        return screw
     if screw.joint_type == PRISMATIC:
         return replace(screw, axis=chord * np.sign(np.dot(chord, screw.axis) + 1e-12))
     across = screw.axis - np.dot(screw.axis, chord) * chord

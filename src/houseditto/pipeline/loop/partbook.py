@@ -60,7 +60,8 @@ def _fitted_joint(records: list[InteractionRecord], keep: DiscoveredPart, centre
     points (a prismatic part's pivot: ``centre``); None with fewer than two such fits."""
     def estimate(r: InteractionRecord) -> JointEstimate:
         none = np.zeros(0, bool)
-        return JointEstimate(r.joint_type, r.axis, r.pivot, r.state, none, none, r.source, 1.0)
+        return JointEstimate(r.joint_type, r.axis, r.pivot, r.state, none, none, r.source, 1.0,
+                             arc_tilt_deg=r.arc_tilt_deg)
 
     fitted = [estimate(r) for r in records if r.source == JointSource.GEOMETRY and r.joint_type == keep.joint_type]
     if len(fitted) < 2:

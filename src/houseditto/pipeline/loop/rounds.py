@@ -5,8 +5,9 @@ round per recorded interaction). A joint has one type (:func:`joint_type_of`): a
 gripper's contact swept an arc in any round, else the first accepted fit's (validation source
 scene_04 at ``depth-2mm``: an oven flap turned 51°, then 16° more read as a slide 12 cm straight
 down, 88.6° off). The part's joint comes from the rounds of that type whose geometric fit was
-accepted: those whose axis agrees (≤ ``consensus_agree_deg``) with the medoid axis are averaged —
-one bad round among three does not decide, and of two that disagree the later one does. Without an
+accepted — only those whose hand's arc pins the hinge, when there are any — and those whose axis
+agrees (≤ ``consensus_agree_deg``) with the medoid axis are averaged: one bad round among three does
+not decide, and of two that disagree the later one does. Without an
 accepted fit, the same from the fits that failed acceptance but still explained the scene better than
 the network's motion (``JointSource.UNACCEPTED_FIT``); only without any fit, the last round's network
 estimate (the network alone is tens of degrees off on val interactions, a poor fit a few: an oven's
@@ -54,7 +55,7 @@ def estimate_round(estimator, interaction: Interaction, point, normal, direction
     est = orient_opening(estimator.estimate(i, point), i.contact_before, i.contact_after)
     record = InteractionRecord(np.asarray(point, np.float64), np.asarray(normal, np.float64), np.asarray(direction),
                                np.asarray(i.contact_before, np.float64), np.asarray(i.contact_after, np.float64),
-                               float(est.state), est.joint_type, est.axis, est.pivot, est.source, est.swept_arc)
+                               float(est.state), est.joint_type, est.axis, est.pivot, est.source, est.arc_tilt_deg)
     return Round(est, interaction, record)
 
 
@@ -79,8 +80,12 @@ def consensus_round(estimates: list[JointEstimate], centre, cfg: ExploreConfig,
     more of the ``witnesses`` agree with (within ``consensus_agree_deg``: fits of the same part that
     failed acceptance, weaker evidence but evidence; a witness far from both says nothing), then to
     the later round. (Weighting by the motion seen was worse: the largest pulls
-    swing the part out of the cameras' view and tilt most often.) Type and the other fields come from
-    the largest-motion round."""
+    swing the part out of the cameras' view and tilt most often.) When some rounds' hand swept an arc
+    whose tilt is at most ``consensus_arc_tilt_deg``, only those rounds count. Type and the other
+    fields come from the largest-motion round."""
+    if cfg.consensus_arc_tilt_deg is not None:
+        pinned = [e for e in estimates if e.swept_arc and e.arc_tilt_deg <= cfg.consensus_arc_tilt_deg]
+        estimates = pinned or estimates
     cost = [sum(axis_angle_error(e.axis, o.axis) for o in estimates) for e in estimates]
     agree_rad = np.deg2rad(cfg.consensus_agree_deg)
     support = [sum(axis_angle_error(e.axis, w.axis) <= agree_rad for w in witnesses) for e in estimates]
