@@ -106,14 +106,19 @@ def load_verifier(cfg: SystemConfig):
 
 def scene_hotspots(scan, scores: np.ndarray, cfg: SystemConfig, verifier=None) -> list:
     """The hotspots the robot tries, best first: point NMS on the affordance map ``scores`` and, with
-    a ``verifier``, its second look (:func:`houseditto.pipeline.verifier.find_verified_hotspots`)."""
+    a ``verifier``, its second look (:func:`houseditto.pipeline.verifier.find_verified_hotspots`);
+    then those on the back and sides of a free-standing object dropped
+    (:func:`houseditto.pipeline.fronts.one_front_per_object`)."""
+    from houseditto.pipeline.fronts import one_front_per_object
     from houseditto.pipeline.hotspots import find_hotspots
     from houseditto.pipeline.verifier import find_verified_hotspots
 
     eyes = np.asarray(scan.meta["viewpoints"])
     if verifier is None:
-        return find_hotspots(scan.xyz, scores, eyes, cfg.explore.nms)
-    return find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg.explore.nms, cfg.verify)
+        found = find_hotspots(scan.xyz, scores, eyes, cfg.explore.nms)
+    else:
+        found = find_verified_hotspots(verifier, scan.xyz, scan.rgb, scores, eyes, cfg.explore.nms, cfg.verify)
+    return one_front_per_object(scan.xyz, found, cfg.explore.fronts)
 
 
 def scene_ranker(scan, cfg: SystemConfig, verifier=None):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from houseditto.conventions import PULL_M
+from houseditto.pipeline.fronts import FrontConfig
 from houseditto.pipeline.hotspots import NMSConfig
 from houseditto.pipeline.loop.adaptation import AdaptConfig
 from houseditto.pipeline.loop.coverage import CoverageConfig
@@ -17,6 +18,8 @@ class ExploreConfig:
 
     nms: NMSConfig = field(default_factory=lambda: NMSConfig(max_hotspots=1000))
     """Point NMS of the hotspots the loop may try (it looks at up to 1000: the queue, not the map, decides)."""
+    fronts: FrontConfig = field(default_factory=FrontConfig)
+    """The hotspots on the back and sides of a free-standing object are dropped (:mod:`~houseditto.pipeline.fronts`)."""
     directions: tuple[str, ...] = ("backward", "left", "right")
     """Pull directions tried at a hotspot, in order, relative to its surface normal (the paper's three)."""
     pull_m: float = PULL_M
