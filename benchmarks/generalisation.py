@@ -46,6 +46,7 @@ def _variants() -> dict[str, SystemConfig]:
         "default": base,
         "no-adaptation": replace(base, explore=replace(ex, adapt=replace(ex.adapt, enabled=False))),
         "no-coverage": replace(base, explore=replace(ex, coverage=replace(ex.coverage, enabled=False))),
+        "no-fronts": replace(base, explore=replace(ex, fronts=replace(ex.fronts, enabled=False))),
         "skip-near-4cm": replace(base, explore=replace(ex, skip_near_part_m=0.04)),
         "skip-near-1.5cm": replace(base, explore=replace(ex, skip_near_part_m=0.015)),
         "no-deferred": replace(base, explore=replace(ex, max_deferred_tries=0)),
@@ -74,8 +75,10 @@ def _variants() -> dict[str, SystemConfig]:
 
 VARIANTS = _variants()
 """``default``: the shipped system; ``no-adaptation``: without the test-time re-ranking;
-``no-coverage``: without the coverage phase; ``skip-near-4cm``, ``skip-near-1.5cm``: a grasp is
-skipped within 4 cm (the setting before 2026-12-24) or 1.5 cm of a found part's segment, not 2 cm;
+``no-coverage``: without the coverage phase; ``no-fronts``: every verified hotspot kept, those on the
+back and sides of a free-standing object too (:mod:`houseditto.pipeline.fronts`); ``skip-near-4cm``,
+``skip-near-1.5cm``: a grasp is skipped within 4 cm (the setting before 2026-12-24) or 1.5 cm of a
+found part's segment, not 2 cm;
 ``no-deferred``: no hotspot deferred near a failure is tried
 (the hotspot phase ends with the fresh ones); ``no-static-regions``: without the static-plane
 memory (the release's loop); ``static-regions-hard``: one failure rules a plane out (``failure_rate``
