@@ -129,17 +129,17 @@ def test_a_hinge_fit_stands_within_the_hands_noise_about_its_arc():
     fit = Screw(REVOLUTE, _tilted(HINGE, sideways, 1.0), PIVOT, np.deg2rad(97))
     exact = arc_of(path, c0, c1, 0.02, 0.005)
     assert exact.scatter_m < 1e-9
-    # the exact hand: 1 mm of noise over a 13.5 cm bow tilts the arc by 0.42°, and a fit 1° off is
-    # more than twice that off the arc: held to it
+    # the exact hand: a fit 1° off spreads its path ~5 mm along its axis, past a 1 mm floor; 1 mm over
+    # the path's 13.5 cm bow tilts the arc by 0.42°, well within what an arc may tilt to hold a fit
     assert 0.13 < exact.bow_m < 0.14 and abs(np.rad2deg(exact.tilt_rad(0.001, 3.0)) - 0.42) < 0.01
-    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, exact, 0.001, 3.0, 2.0).axis,
-                                       HINGE)) < 1e-6
-    # a hand scattered ~2.5 mm about its arc tilts it by ~3°: the same fit agrees within that, and stands
+    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, exact, 0.001, 3.0,
+                                                       np.deg2rad(2.0)).axis, HINGE)) < 1e-6
+    # a hand scattered ~2.5 mm about its arc: the same fit agrees with it within 3x that, and stands
     wobble = np.random.default_rng(0).normal(0.0, 0.0025, path.shape)
     wobble[[0, -1]] = 0.0
     noisy = arc_of(path + wobble, c0, c1, 0.02, 0.01)
     assert 0.0015 < noisy.scatter_m < 0.004
-    assert held_by_contact(fit, c0, c1, 0.03, 0.01, noisy, 0.001, 3.0, 2.0) is fit
+    assert held_by_contact(fit, c0, c1, 0.03, 0.01, noisy, 0.001, 3.0) is fit
 
 
 def test_an_arc_that_bows_little_does_not_tilt_a_good_fit():
@@ -147,15 +147,20 @@ def test_an_arc_that_bows_little_does_not_tilt_a_good_fit():
     # tilts the arc ~2.7°, while the fit is 0.5° off: the arc is trusted for the type, not the axis
     path = _door_path(31.0, 0.55)
     c0, c1 = path[0], path[-1]
-    sideways = np.cross(HINGE, (c1 - c0) / np.linalg.norm(c1 - c0))
+    chord = (c1 - c0) / np.linalg.norm(c1 - c0)
     bent = path + np.outer(np.sin(np.linspace(0.0, np.pi, len(path))), 0.001 * HINGE)
     arc = arc_of(bent, c0, c1, 0.02, 0.005)
-    assert arc is not None and 0.02 < arc.bow_m < 0.021
+    assert arc is not None and 0.02 < arc.bow_m < 0.021 and np.rad2deg(arc.tilt_rad(0.001, 3.0)) > 2.8
     assert np.rad2deg(axis_angle_error(arc.normal, HINGE)) > 2.0
-    fit = Screw(REVOLUTE, _tilted(HINGE, sideways, 0.5), PIVOT, np.deg2rad(31))
-    assert held_by_contact(fit, c0, c1, 0.03, 0.005, arc, 0.001, 3.0, 2.0) is fit
-    # trusted at once (no allowance for the hand's noise), the arc would have tilted it
-    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, arc).axis, HINGE)) > 2.0
+    fit = Screw(REVOLUTE, _tilted(HINGE, chord, 0.5), PIVOT, np.deg2rad(31))  # spreads the path 2.5 mm
+    assert contact_violation_m(fit, c0, c1) < 0.005  # within the chord's tolerance
+    assert held_by_contact(fit, c0, c1, 0.03, 0.005, arc, 0.001, 3.0, np.deg2rad(2.0)) is fit
+    # with no limit on the arc's tilt, it would have tilted the fit
+    assert np.rad2deg(axis_angle_error(held_by_contact(fit, c0, c1, 0.03, 0.005, arc, 0.001, 3.0).axis,
+                                       HINGE)) > 2.0
+    # a slide still becomes its hinge: the arc says what kind of joint it is
+    slide = Screw(PRISMATIC, chord, c0, float(np.linalg.norm(c1 - c0)))
+    assert held_by_contact(slide, c0, c1, 0.03, 0.005, arc, 0.001, 3.0, np.deg2rad(2.0)).joint_type == REVOLUTE
 
 
 def test_a_straight_path_refutes_a_hinge_that_would_have_bowed_it():

@@ -33,11 +33,11 @@
   </link>
   <!-- part 0: door (revolute, range 0 to 89.7 deg) -->
   <link name="part_00_door">
-    <inertial><origin xyz="0.0095 -0.1982 -0.0012" rpy="1.581 1.5437 1.5863"/><mass value="1.0"/><inertia ixx="0.0116" iyy="0.0231" izz="0.0347" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0.0095 -0.1982 -0.0012" rpy="1.581 1.5437 1.5863"/><geometry><box size="0.5267 0.3728 0.01"/></geometry><material name="part0"><color rgba="0.9 0.45 0.1 1"/></material></visual>
-    <collision><origin xyz="0.0095 -0.1982 -0.0012" rpy="1.581 1.5437 1.5863"/><geometry><box size="0.5267 0.3728 0.01"/></geometry></collision>
+    <inertial><origin xyz="0.0092 -0.1979 -0.0008" rpy="1.581 1.5437 1.5863"/><mass value="1.0"/><inertia ixx="0.0116" iyy="0.0231" izz="0.0347" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.0092 -0.1979 -0.0008" rpy="1.581 1.5437 1.5863"/><geometry><box size="0.5267 0.3728 0.01"/></geometry><material name="part0"><color rgba="0.9 0.45 0.1 1"/></material></visual>
+    <collision><origin xyz="0.0092 -0.1979 -0.0008" rpy="1.581 1.5437 1.5863"/><geometry><box size="0.5267 0.3728 0.01"/></geometry></collision>
   </link>
-  <joint name="joint_0" type="revolute"><parent link="scene_static"/><child link="part_00_door"/><origin xyz="0.274 0.3899 0.3783"/><axis xyz="-0.0015 -0.0029 1.0"/><limit lower="0" upper="1.5659" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
+  <joint name="joint_0" type="revolute"><parent link="scene_static"/><child link="part_00_door"/><origin xyz="0.2743 0.3895 0.3779"/><axis xyz="-0.0012 -0.0007 1.0"/><limit lower="0" upper="1.5659" effort="100" velocity="3"/><dynamics damping="0.5" friction="0"/></joint>
   <!-- part 1: door (revolute, range 0 to 85.2 deg) -->
   <link name="part_01_door">
     <inertial><origin xyz="0.0049 0.1965 -0.0033" rpy="0.5852 1.5665 0.5824"/><mass value="1.0"/><inertia ixx="0.0113" iyy="0.0233" izz="0.0346" ixy="0" ixz="0" iyz="0"/></inertial>

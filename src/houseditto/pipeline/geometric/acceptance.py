@@ -64,7 +64,8 @@ def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes, arc
     that refit is acceptable. Returns (fit, mobile_before, mobile_after, screw)."""
     def hold(s):
         return held_by_contact(s, c0, c1, cfg.contact_min_chord_m, cfg.contact_tolerance_m, arc,
-                               cfg.contact_arc_floor_m, cfg.contact_arc_scatter, cfg.contact_arc_hold, path)
+                               cfg.contact_arc_floor_m, cfg.contact_arc_scatter,
+                               np.deg2rad(cfg.contact_arc_max_tilt_deg), path)
 
     held = hold(screw)
     if cfg.contact_refit_deg is None:

@@ -41,17 +41,18 @@ class GeometryConfig:
     at least this far (m) from its chord: a turn of ~40° at 0.4 m from the hinge, where the arc's
     plane is pinned by a few mm of hand error to a few degrees. None: the path is not used."""
     contact_arc_floor_m: float = 0.001
-    """The hand's noise along its path is the larger of this (m: an arm's encoders place the hand to
-    ~1 mm; the simulator's, exactly) ..."""
+    """A hinge fit stands against the path's arc when the path's points spread along its axis by at
+    most the larger of this (m: an arm's encoders place the hand to ~1 mm; the simulator's, exactly)
+    ..."""
     contact_arc_scatter: float = 3.0
-    """... and this many times the path's RMS scatter about its own arc (a noisy hand's arc is trusted
-    less); over the arc's bow it is how far the arc's axis may tilt
-    (:meth:`~houseditto.pipeline.geometric.contact.Arc.tilt_rad`)."""
-    contact_arc_hold: float = 2.0
-    """A hinge fit is held to the path's arc only when its axis is more than this many times the
-    arc's tilt off the arc's normal: within it the two agree as well as the arc can tell, and the fit
-    (from thousands of surface points) stands (validation source scene_01: an arc bowing 2.05 cm, 1
-    mm off its plane, tilted 2.7°; the fit was 0.5° off)."""
+    """... and this many times the path's RMS scatter about its own arc (the hand's noise, as the path
+    shows it: a noisy hand's arc is trusted less); that noise over the arc's bow is how far the arc's
+    axis may tilt (:meth:`~houseditto.pipeline.geometric.contact.Arc.tilt_rad`)."""
+    contact_arc_max_tilt_deg: float = 2.0
+    """An arc that may tilt more than this (deg) bows too little to hold a hinge fit's axis (it still
+    makes the part a hinge): validation source scene_01's fridge doors swept arcs of 2.6° and 2.7°
+    (bows of 2 cm), and the one held to it came out 2.7° off where its fit was 0.5° off; the arcs of
+    pulls of 40–90° at 0.3–0.6 m tilt 1.3–2.0°."""
     contact_refit_deg: float | None = 5.0
     """A hinge the contact turned by more than this (deg) was fitted wrong, and its line with it: the
     motion is refit from the held joint (and held again) when that refit is acceptable (a wardrobe

@@ -18,14 +18,14 @@ off with its line through the true hinge). The contact's path (the hand's trajec
 about a hinge the whole path lies in one plane normal to the axis, on a circle about it. When the
 path bows at least ``contact_min_bow_m`` from its chord and lies on a circle within the tolerance
 (:func:`arc_of`), the part is a hinge: a slide fit takes the arc's hinge (a slide moves its contact
-straight, so the fit misread a turn). The arc's plane is pinned only as well as the hand's noise
-allows over its bow: its axis may tilt by about noise / bow (:meth:`Arc.tilt_rad`; the noise is
-``contact_arc_floor_m`` or ``contact_arc_scatter`` times the path's own scatter, whichever is larger).
-A hinge fit that disagrees with the arc by more than ``contact_arc_hold`` times that tilt takes the
-arc's normal as its axis and the arc's centre as its pivot (validation source scene_04: a microwave
-door opened 95° in one pull, its fit 3.9° off, its arc's tilt 0.6°); within it, the fit stands
-(validation source scene_01: a fridge door's arc bowed 2.05 cm, 1 mm off its plane, and came out
-2.7° off where the fit was 0.5° off).
+straight, so the fit misread a turn). A hinge fit whose axis the path's points spread along by more
+than the hand's noise (``contact_arc_floor_m``, or ``contact_arc_scatter`` times the path's own
+scatter about its arc, whichever is larger) takes the arc's normal as its axis and the arc's centre as
+its pivot (validation source scene_04: a microwave door opened 95° in one pull, its fit 3.9° off and
+its path spread 4 mm along that axis) — when the arc pins the hinge well enough: its plane may tilt by
+about that noise over the path's bow (:meth:`Arc.tilt_rad`), and an arc that tilts more than
+``contact_arc_max_tilt_deg`` holds nothing (validation source scene_01: a fridge door's arc bowed 2.05
+cm, 1 mm off its plane — a tilt of 2.7° — and came out 2.7° off where the fit was 0.5° off).
 
 A straight path says the opposite: a hinge fit whose contact would have bowed from the chord by more
 than the tolerance beyond what the path did, while the path kept within the tolerance of its chord
@@ -39,7 +39,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, unit
+from houseditto.conventions import PRISMATIC, REVOLUTE, unit
 from houseditto.geometry import Screw
 
 
@@ -128,19 +128,24 @@ def refuted_hinge(screw: Screw, path: np.ndarray, c0: np.ndarray, c1: np.ndarray
 
 def held_by_contact(screw: Screw, c0: np.ndarray, c1: np.ndarray, min_chord_m: float,
                     tolerance_m: float, arc: Arc | None = None, arc_floor_m: float = 0.0,
-                    arc_scatter: float = 0.0, arc_hold: float = 1.0, path: np.ndarray | None = None) -> Screw:
+                    arc_scatter: float = 0.0, arc_max_tilt_rad: float = np.pi / 2,
+                    path: np.ndarray | None = None) -> Screw:
     """``screw`` moved onto the contact's constraint (module docstring) when the chord from ``c0`` to
     ``c1`` (3,) m is at least ``min_chord_m`` long and breaks it by more than ``tolerance_m``; else
-    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a hinge is held to it instead
-    when its axis is more than ``arc_hold`` times the arc's tilt (:meth:`Arc.tilt_rad` of
-    ``arc_floor_m``, ``arc_scatter``) off the arc's normal, and a slide becomes the arc's hinge: a
-    slide moves its contact straight. With a ``path`` (K, 3) that is no arc, a hinge the path refutes
-    (:func:`refuted_hinge`) becomes the chord's slide."""
+    unchanged. With the contact's path an ``arc`` (:func:`arc_of`), a slide becomes the arc's hinge (a
+    slide moves its contact straight), and a hinge is held to the arc instead — unless the path's
+    points spread along the hinge's axis by at most ``arc_floor_m`` or ``arc_scatter`` times the arc's
+    own scatter, whichever is larger (the fit agrees with the hand within the hand's noise), or the
+    arc's tilt (:meth:`Arc.tilt_rad`) exceeds ``arc_max_tilt_rad`` (it bows too little to pin the
+    hinge). With a ``path`` (K, 3) that is no arc, a hinge the path refutes (:func:`refuted_hinge`)
+    becomes the chord's slide."""
     c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
     if arc is not None:
         if screw.joint_type == PRISMATIC:
             return arc.hinge()
-        if axis_angle_error(screw.axis, arc.normal) <= arc_hold * arc.tilt_rad(arc_floor_m, arc_scatter):
+        noise = max(arc_floor_m, arc_scatter * arc.scatter_m)
+        spread = np.abs((arc.points - c0) @ screw.axis).max()
+        if spread <= noise or arc.tilt_rad(arc_floor_m, arc_scatter) > arc_max_tilt_rad:
             return screw
         return replace(screw, axis=arc.normal * np.sign(np.dot(arc.normal, screw.axis) + 1e-12), pivot=arc.centre)
     d = c1 - c0

@@ -95,11 +95,12 @@ class ExploreConfig:
     consensus_tie_decimals: int = 6
     """Medoid costs (rad) equal to this many decimals tie; the round closer to the fits that failed
     acceptance, then the later round, decides."""
-    consensus_arc_tilt_deg: float | None = 1.0
+    consensus_arc_tilt_deg: float | None = 2.0
     """Rounds whose hand swept an arc that pins the hinge to within this (deg: the arc's tilt, the
     hand's noise over its bow) decide the part's joint alone when there are any: the hand's path is
     proprioception, the clouds of a part swung out of view are not (val apartment 0: a dishwasher
-    door's arc round exact, averaged with refinement rounds tilted 1.7° and 4.7°). None: every round."""
+    door's arc round exact, averaged with refinement rounds tilted 1.7° and 4.7°; the arcs of scene_01's
+    fridge doors, 2.6° and 2.7°, do not decide). None: every round."""
     max_hotspots_tried: int = 0
     """Stop after this many attempted hotspots (0: no limit)."""
     patience: int = 150
