@@ -60,7 +60,20 @@ def test_the_hands_path_reaches_the_geometric_stage():
     # this fit already agrees with the arc within the hand's 5 mm: it stands
     assert np.degrees(axis_angle_error(held.axis, axis)) < 0.6
     # a hand that says the door turned about a hinge tilted 25° about the chord (its points off the fitted
-    # hinge's plane by ~1 cm, past the 5 mm tolerance) is believed over the clouds
+    # hinge's plane by ~1 cm, past the 5 mm tolerance): its arc bows too little to pin a hinge (1 mm over
+    # its bow tilts it more than 2°), so it makes the part a hinge and leaves the fit's axis as it is ...
     tilt = Rotation.from_rotvec(np.deg2rad(25.0) * (c1 - c0) / np.linalg.norm(c1 - c0))
-    other = estimate_joint(**pull, contact_path=c0 + tilt.apply(path - c0))
-    assert other.swept_arc and np.degrees(axis_angle_error(other.axis, tilt.apply(axis))) < 0.1
+    tilted = c0 + tilt.apply(path - c0)
+    other = estimate_joint(**pull, contact_path=tilted)
+    assert other.swept_arc and other.arc_tilt_deg > 2.0
+    assert np.degrees(axis_angle_error(other.axis, held.axis)) < 1e-6
+    # ... and an arm that knows its hand to 0.1 mm is believed over the clouds
+    from houseditto.models.articulation import ArticulationNet
+    from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.pipeline.geometric import GeometryConfig
+    from houseditto.pipeline.system import SystemConfig
+
+    net = ArticulationNet.from_checkpoint(SystemConfig().articulation_weights)
+    exact = ArticulationEstimator(net, net.inputs.n_points, GeometryConfig(contact_arc_floor_m=0.0001))
+    believed = estimate_joint(**pull, contact_path=tilted, estimator=exact)
+    assert believed.arc_tilt_deg < 0.5 and np.degrees(axis_angle_error(believed.axis, tilt.apply(axis))) < 0.1
