@@ -15,15 +15,27 @@ alone. In every other group the hotspots facing sideways (horizontal part of the
 best-scored sideways hotspot are dropped from the hotspot list; those facing up (lids) stay. The
 coverage phase still tiles every face (:mod:`~houseditto.pipeline.loop.coverage`), so an object with
 fronts on two sides is still explored there — after its best side's hotspots, not before.
+
+The rule trusts the verifier's best score to say which side that is, and only where it says so
+clearly: a group whose best hotspot on another face scores within ``min_lead`` of the front's best is
+left alone. In a noisy scan the verifier scores backs as high as fronts (validation source at depth σ
+10 mm: scene_05's kitchen, its back's best 0.96 against its front's 0.95; at 5 mm scene_06's
+refrigerator, 0.92 on its side and on its doors), and a front picked on such a lead dropped every
+hotspot of the true front (10 mm: of the verified hotspots on movable parts over the ten scenes, 147
+without the rule, 68 left by it, 142 with this lead; parts found 78 → 66).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from houseditto.pipeline.hotspots import Hotspot
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 
 @dataclass(frozen=True)
@@ -49,11 +61,31 @@ class FrontConfig:
     max_turn_deg: float = 45.0
     """A sideways hotspot is on the object's front when its horizontal normal is within this of the
     front's (deg: a front's hotspots agree within a few degrees, a side is 90° off)."""
+    min_lead: float = 0.05
+    """The front's best hotspot must outscore every hotspot on the group's other faces by this
+    (verifier score), else the group is left alone (the module docstring's noisy scans: a lead of
+    0.00–0.03; noiseless, where the rule was right, mostly more)."""
 
 
-def object_groups(xyz: np.ndarray, cfg: FrontConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The scan ``xyz`` (N, 3) m above the floor, thinned and grouped: (points (M, 3), their group
-    label (M,), whether each group is free-standing (G,) bool)."""
+@dataclass(frozen=True)
+class ObjectGroups:
+    """The scan above the floor, thinned and cut into connected groups: ``points`` (M, 3) m, their
+    group ``labels`` (M,), whether each group is ``free`` standing (G,) bool, and ``tree``, the
+    points' KD-tree."""
+
+    points: np.ndarray
+    labels: np.ndarray
+    free: np.ndarray
+    tree: cKDTree | None
+
+    def of(self, xyz: np.ndarray) -> np.ndarray:
+        """The group (K,) of each point of ``xyz`` (K, 3) m: that of the nearest thinned point."""
+        return self.labels[self.tree.query(np.asarray(xyz, np.float64).reshape(-1, 3))[1]]
+
+
+def object_groups(xyz: np.ndarray, cfg: FrontConfig) -> ObjectGroups:
+    """The scan ``xyz`` (N, 3) m grouped (module docstring); no points, no tree, when nothing stands
+    above the floor."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
@@ -63,14 +95,15 @@ def object_groups(xyz: np.ndarray, cfg: FrontConfig) -> tuple[np.ndarray, np.nda
     floor = float(np.percentile(xyz[:, 2], cfg.floor_percentile))
     above = xyz[xyz[:, 2] > floor + cfg.floor_m]
     if len(above) == 0:
-        return above, np.zeros(0, np.int64), np.zeros(0, bool)
+        return ObjectGroups(above, np.zeros(0, np.int64), np.zeros(0, bool), None)
     pts = above[voxel_firsts(above, cfg.voxel_m)]
-    pairs = cKDTree(pts).query_pairs(cfg.link_m, output_type="ndarray")
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(cfg.link_m, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs), bool), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
     n, labels = connected_components(graph, directed=False)
     top = np.full(n, -np.inf)
     np.maximum.at(top, labels, pts[:, 2])
-    return pts, labels, top < floor + cfg.wall_m
+    return ObjectGroups(pts, labels, top < floor + cfg.wall_m, tree)
 
 
 def one_front_per_object(xyz: np.ndarray, hotspots: list[Hotspot], cfg: FrontConfig) -> list[Hotspot]:
@@ -78,20 +111,23 @@ def one_front_per_object(xyz: np.ndarray, hotspots: list[Hotspot], cfg: FrontCon
     free-standing object (module docstring); the order is kept."""
     if not cfg.enabled or not hotspots:
         return hotspots
-    from scipy.spatial import cKDTree
-
-    pts, labels, free = object_groups(np.asarray(xyz, np.float64), cfg)
-    if len(pts) == 0:
+    groups = object_groups(np.asarray(xyz, np.float64), cfg)
+    if groups.tree is None:
         return hotspots
-    group = labels[cKDTree(pts).query(np.array([h.point for h in hotspots]))[1]]
+    group = groups.of(np.array([h.point for h in hotspots]))
+    score = np.array([h.score for h in hotspots], np.float64)
     flat = np.array([[h.normal[0], h.normal[1]] for h in hotspots], np.float64)
     length = np.linalg.norm(flat, axis=1)
     sideways = length >= cfg.sideways_min
     flat = flat / np.maximum(length, 1e-9)[:, None]
-    front: dict[int, np.ndarray] = {}
-    for i in np.argsort([-h.score for h in hotspots], kind="stable"):
-        if sideways[i] and free[group[i]]:
-            front.setdefault(int(group[i]), flat[i])
     turn = np.cos(np.deg2rad(cfg.max_turn_deg))
-    return [h for i, h in enumerate(hotspots)
-            if not sideways[i] or int(group[i]) not in front or flat[i] @ front[int(group[i])] >= turn]
+    keep = np.ones(len(hotspots), bool)
+    for g in np.unique(group[sideways]):
+        if not groups.free[g]:
+            continue
+        faces = np.flatnonzero(sideways & (group == g))
+        best = faces[np.argmax(score[faces])]
+        elsewhere = faces[flat[faces] @ flat[best] < turn]
+        if len(elsewhere) and score[best] - score[elsewhere].max() >= cfg.min_lead:
+            keep[elsewhere] = False
+    return [h for h, k in zip(hotspots, keep) if k]

@@ -30,7 +30,7 @@ cm, 1 mm off its plane — a tilt of 2.7° — and came out 2.7° off where the 
 A straight path says the opposite: a hinge fit whose contact would have bowed from the chord by more
 than the tolerance beyond what the path did, while the path kept within the tolerance of its chord
 (:func:`refuted_hinge`), misread a slide (validation source scene_06 at depth σ 10 mm: a drawer pulled
-30 cm straight, fitted as a 17° turn about a line 1 m off), and becomes the chord's slide.
+30 cm straight, fitted as a 17° turn), and becomes the chord's slide.
 """
 
 from __future__ import annotations
@@ -82,10 +82,20 @@ class Arc:
         axis = self.normal * np.sign(np.dot(turn, self.normal) + 1e-12)
         return Screw(REVOLUTE, axis, self.centre, float(np.arctan2(abs(np.dot(turn, axis)), np.dot(u0, u1))))
 
+    def noise_m(self, floor_m: float, scatter: float) -> float:
+        """The hand's noise (m) as this path shows it: the larger of ``floor_m`` and ``scatter`` times
+        the path's scatter."""
+        return max(floor_m, scatter * self.scatter_m)
+
     def tilt_rad(self, floor_m: float, scatter: float) -> float:
-        """How far (rad) the arc's normal may be off the true hinge: the hand's noise — the larger of
-        ``floor_m`` and ``scatter`` times the path's scatter — over the path's bow."""
-        return float(np.arctan2(max(floor_m, scatter * self.scatter_m), self.bow_m))
+        """How far (rad) the arc's normal may be off the true hinge: the hand's noise
+        (:meth:`noise_m`) over the path's bow."""
+        return float(np.arctan2(self.noise_m(floor_m, scatter), self.bow_m))
+
+
+def _with_ends(path: np.ndarray, c0: np.ndarray, c1: np.ndarray) -> np.ndarray:
+    """The contact's path (K, 3) m with its ends ``c0`` and ``c1`` (3,) put before and after it."""
+    return np.vstack([c0[None], np.asarray(path, np.float64).reshape(-1, 3), c1[None]])
 
 
 def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, tolerance_m: float) -> Arc | None:
@@ -93,7 +103,7 @@ def arc_of(path: np.ndarray, c0: np.ndarray, c1: np.ndarray, min_bow_m: float, t
     bows at least ``min_bow_m`` from its chord and no point lies farther than ``tolerance_m`` from
     the fitted plane and circle; else None (too straight to say, or not a turn about one line)."""
     c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
-    pts = np.vstack([c0[None], np.asarray(path, np.float64).reshape(-1, 3), c1[None]])
+    pts = _with_ends(path, c0, c1)
     if np.linalg.norm(c1 - c0) < 1e-9:
         return None
     bow = bow_m(pts, c0, c1)
@@ -118,8 +128,8 @@ def refuted_hinge(screw: Screw, path: np.ndarray, c0: np.ndarray, c1: np.ndarray
     """Whether the hand's ``path`` (K, 3) m from ``c0`` to ``c1`` (3,) refutes the hinge ``screw``:
     the path kept within ``tolerance_m`` of its chord, and the hinge would have bowed the contact
     from the chord (the sagitta of its turn) by more than ``tolerance_m`` beyond that."""
-    c0 = np.asarray(c0, np.float64)
-    pts = np.vstack([c0[None], np.asarray(path, np.float64).reshape(-1, 3), np.asarray(c1, np.float64)[None]])
+    c0, c1 = np.asarray(c0, np.float64), np.asarray(c1, np.float64)
+    pts = _with_ends(path, c0, c1)
     seen = bow_m(pts, c0, c1)
     radius = np.linalg.norm(np.cross(c0 - screw.pivot, screw.axis))
     predicted = radius * (1.0 - np.cos(min(abs(screw.state), np.pi) / 2.0))
@@ -143,9 +153,8 @@ def held_by_contact(screw: Screw, c0: np.ndarray, c1: np.ndarray, min_chord_m: f
     if arc is not None:
         if screw.joint_type == PRISMATIC:
             return arc.hinge()
-        noise = max(arc_floor_m, arc_scatter * arc.scatter_m)
         spread = np.abs((arc.points - c0) @ screw.axis).max()
-        if spread <= noise or arc.tilt_rad(arc_floor_m, arc_scatter) > arc_max_tilt_rad:
+        if spread <= arc.noise_m(arc_floor_m, arc_scatter) or arc.tilt_rad(arc_floor_m, arc_scatter) > arc_max_tilt_rad:
             return screw
         return replace(screw, axis=arc.normal * np.sign(np.dot(arc.normal, screw.axis) + 1e-12), pivot=arc.centre)
     d = c1 - c0
