@@ -34,16 +34,16 @@ EVAL_STAGES: tuple[tuple[str, str], ...] = (
 """The evaluation's own stages, timed beside :data:`houseditto.speed.STAGES` (less ``run`` and ``export``)."""
 
 
-def profile_scene(scene: str, baselines: bool) -> tuple[list[dict], dict]:
-    """One scene evaluated on one thread with every stage timed: the rows and the scene's result."""
-    from houseditto.eval.benchmark import BenchmarkConfig
+def profile_scene(scene, cfg) -> tuple[list[dict], dict]:
+    """``scene`` evaluated with the :class:`~houseditto.eval.benchmark.BenchmarkConfig` ``cfg`` on one
+    thread, every stage timed: the rows (:meth:`~houseditto.speed.StageTimer.rows`) and its result."""
     from houseditto.threads import limit_threads
 
     limit_threads(1)
     stages = EVAL_STAGES + tuple(s for s in STAGES if s[0] not in ("run", "export"))
     with StageTimer(stages) as timer:
         import houseditto.eval.benchmark as bench  # the wrapped evaluate_scene, looked up inside
-        result = bench.evaluate_scene(scene, BenchmarkConfig(baselines=baselines))
+        result = bench.evaluate_scene(scene, cfg)
     return timer.rows(), result
 
 
@@ -62,7 +62,9 @@ def main(argv=None) -> int:
     ap.add_argument("--records", default=None, help="a benchmark_scenes folder: add the split's recorded cost")
     ap.add_argument("--workers", type=int, default=2, help="workers the split's cost is divided over (default 2)")
     args = ap.parse_args(argv)
-    rows, result = profile_scene(args.scene, not args.no_baselines)
+    from houseditto.eval.benchmark import BenchmarkConfig
+
+    rows, result = profile_scene(args.scene, BenchmarkConfig(baselines=not args.no_baselines))
     tries = {k: v["tried"] for k, v in result["loops"].items()}
     title = (f"`houseditto eval` on one scene ({result['scene']}, {len(result['parts'])} parts): "
              f"{rows[0]['seconds']:.0f} s on 1 thread; tries per loop {tries} ({platform.machine()})")
