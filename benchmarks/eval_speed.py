@@ -50,8 +50,8 @@ def profile_scene(scene, cfg) -> tuple[list[dict], dict]:
 def split_cost(records: Path, workers: int) -> dict:
     """The recorded seconds of every per-scene file in ``records``: count, sum, and sum / ``workers``."""
     seconds = [json.loads(f.read_text())["seconds"] for f in sorted(records.glob("*.json"))]
-    return {"scenes": len(seconds), "sum_s": sum(seconds), "workers": workers,
-            "wall_s_if_balanced": sum(seconds) / workers}
+    total = sum(seconds)
+    return {"scenes": len(seconds), "sum_s": total, "workers": workers, "wall_s_if_balanced": total / workers}
 
 
 def main(argv=None) -> int:

@@ -2,24 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load(name: str):
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from conftest import load_benchmark
 
 
 def test_the_ablation_table_leaves_out_records_of_other_code_and_names_them(tmp_path):
-    gen = _load("generalisation")
+    gen = load_benchmark("generalisation")
     digest = gen.config_digest(gen.VARIANTS["default"])
     folder = tmp_path / "scenes" / "default"
     folder.mkdir(parents=True)

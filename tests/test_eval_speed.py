@@ -2,30 +2,20 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from dataclasses import replace
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _module():
-    spec = importlib.util.spec_from_file_location("eval_speed", ROOT / "benchmarks" / "eval_speed.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from conftest import load_benchmark
 
 
-def test_one_scene_is_timed_stage_by_stage_as_a_worker_evaluates_it(tmp_path):
+def test_one_scene_is_timed_stage_by_stage_as_a_worker_evaluates_it(object_scene_factory):
     """A wall cabinet, ours' loop of at most 3 hotspots: every try of the loop is a timed call under it,
     each stage holds its children's time, and the wrapped functions are restored afterwards."""
     import houseditto.eval.benchmark as bench
-    from houseditto.assets.apartment import write_object_scene
     from houseditto.pipeline.system import SystemConfig
 
-    eval_speed, original = _module(), bench.evaluate_scene
-    scene = write_object_scene("wall_cabinet", 0, tmp_path / "scene")
+    eval_speed, original = load_benchmark("eval_speed"), bench.evaluate_scene
+    scene = object_scene_factory("wall_cabinet")
     explore = replace(SystemConfig().explore, max_hotspots_tried=3, patience=6, refine_rounds=1)
     cfg = bench.BenchmarkConfig(system=replace(SystemConfig(), explore=explore), baselines=False, precision_top_n=2)
     rows, result = eval_speed.profile_scene(scene, cfg)
@@ -43,5 +33,5 @@ def test_one_scene_is_timed_stage_by_stage_as_a_worker_evaluates_it(tmp_path):
 def test_split_cost_sums_the_recorded_seconds(tmp_path):
     for k, seconds in enumerate((120.0, 60.0, 30.0)):
         (tmp_path / f"{k:03d}.json").write_text(json.dumps({"seconds": seconds}))
-    cost = _module().split_cost(tmp_path, 2)
+    cost = load_benchmark("eval_speed").split_cost(tmp_path, 2)
     assert cost == {"scenes": 3, "sum_s": 210.0, "workers": 2, "wall_s_if_balanced": 105.0}
