@@ -1,19 +1,24 @@
 """The geometric stage's cost and accuracy, against settings that spend less and a plain ICP.
 
-    python benchmarks/geometry_speed.py --scenes 6 --parts 4 --out results/speed/geometry.json
+    python benchmarks/geometry_speed.py --scenes 12 --parts 6 --out results/speed/geometry.json
+    python benchmarks/geometry_speed.py --scenes 12 --parts 6 --noise default \
+        --cache data/geometry_speed_noisy.npz --out results/speed/geometry_noisy.json
 
-The interactions are :func:`articulation_eval.interactions` (val apartments, full-resolution explore
-and refinement pulls; cached in ``--cache`` so that every method sees the same clouds, and a rerun
-skips the collection). Each method estimates every interaction, interleaved (interaction by
-interaction, so the machine's load falls on all alike); per method: seconds per estimate (median and
-mean), the ratio to ``default``, mobile IoU and axis errors (deg; mean, median) per joint type
-(:mod:`houseditto.eval.metrics`). Methods: the shipped estimator (network + geometric stage) with its
-:class:`~houseditto.pipeline.geometric.GeometryConfig` and with cheaper ones (:data:`CHEAPER`), and
-*plain ICP*: trimmed point-to-point ICP (:func:`houseditto.geometry.icp`) of the before points within
-``reach_m`` of the contact onto the after cloud, started at the contact's displacement, read as a
-screw (no segmentation, no starts, no acceptance); and *SciPy's default tree*: the shipped estimator
-with every k-d tree built as SciPy builds it by default instead of :func:`houseditto.geometry.nn_tree`'s
-layout (the same answers, so the same estimates: checked, ``identical_to_default``).
+The interactions are :func:`articulation_eval.interactions` (val apartments, full-resolution explore and
+refinement pulls; cached in ``--cache`` so that every method sees the same clouds, and a rerun skips the
+collection; ``--noise NAME``: every look of the interactions through that sensor model,
+:data:`~houseditto.sim.camera.NOISE_MODELS`, a fresh seed per look). Each method estimates every
+interaction, interleaved (interaction by interaction, so the machine's load falls on all alike); per
+method: seconds per estimate (median and mean), the ratio to ``default``, mobile IoU and axis errors
+(deg; mean, median, 90th percentile, max) per joint type (:mod:`houseditto.eval.metrics`), and the axis
+errors on :data:`RECORDED`'s noisy scan (:func:`recorded_axis_errors`). Methods: the shipped estimator
+(network + geometric stage) with its :class:`~houseditto.pipeline.geometric.GeometryConfig` and with
+cheaper ones (:data:`CHEAPER`), and *plain ICP*: trimmed point-to-point ICP
+(:func:`houseditto.geometry.icp`) of the before points within ``reach_m`` of the contact onto the after
+cloud, started at the contact's displacement, read as a screw (no segmentation, no starts, no
+acceptance); and *SciPy's default tree*: the shipped estimator with every k-d tree built as SciPy builds
+it by default instead of :func:`houseditto.geometry.nn_tree`'s layout (the same answers, so the same
+estimates: checked, ``identical_to_default``).
 """
 
 from __future__ import annotations
@@ -36,18 +41,42 @@ import articulation_eval
 CHEAPER: dict[str, dict] = {
     "fewer samples": {"start_samples": 150, "refine_samples": 1200, "score_samples": 800},
     "shorter ICP": {"start_iterations": 10, "refine_iterations": (25, 10)},
+    "both": {"start_samples": 150, "refine_samples": 1200, "score_samples": 800,
+             "start_iterations": 10, "refine_iterations": (25, 10)},
 }
 """GeometryConfig overrides tried against the default."""
 
 
-def _load_or_collect(cache: Path, scenes: int, parts: int) -> list[dict]:
+@contextmanager
+def _looks_through(noise_name: str):
+    """Within the block, the interactions' looks (:func:`houseditto.data.exploration.interaction_sample`
+    and its refinement) go through the sensor model ``noise_name`` ('' : exact), seeds 0, 1, 2, …"""
+    import itertools
+
+    import houseditto.data.exploration as exploration
+    from houseditto.sim.camera import noise_model
+
+    shipped, seeds, noise = exploration.observe_object, itertools.count(), noise_model(noise_name)
+    exploration.observe_object = lambda world, centre, normal, cfg: shipped(world, centre, normal, cfg, noise,
+                                                                            seed=next(seeds))
+    try:
+        yield
+    finally:
+        exploration.observe_object = shipped
+
+
+def _load_or_collect(cache: Path, scenes: int, parts: int, noise_name: str = "") -> list[dict]:
     if cache.exists():
         with np.load(cache, allow_pickle=False) as z:
+            seen_through = str(z["noise"]) if "noise" in z.files else ""
+            if seen_through != noise_name:
+                raise SystemExit(f"{cache}: its interactions were seen through {seen_through!r}, not {noise_name!r}")
             n = int(z["count"])
             return [{k.split("/", 1)[1]: (z[k].item() if z[k].ndim == 0 else z[k]) for k in z.files
                      if k.startswith(f"{i}/")} for i in range(n)]
-    samples = list(articulation_eval.interactions(scenes, parts))
-    arrays = {"count": np.array(len(samples))}
+    with _looks_through(noise_name):
+        samples = list(articulation_eval.interactions(scenes, parts))
+    arrays = {"count": np.array(len(samples)), "noise": np.array(noise_name)}
     for i, s in enumerate(samples):
         arrays |= {f"{i}/{k}": np.asarray(v) for k, v in s.items()}
     cache.parent.mkdir(parents=True, exist_ok=True)
@@ -90,9 +119,29 @@ def _summary(rows: list[dict], seconds: list[float]) -> dict:
            "iou": float(np.mean([r["iou"] for r in rows]))}
     for jt in ("prismatic", "revolute"):
         errs = [r["axis_deg"] for r in rows if r["joint_type"] == jt]
-        out[jt] = {"n": len(errs), "axis_deg_mean": float(np.mean(errs)) if errs else float("nan"),
-                   "axis_deg_median": float(np.median(errs)) if errs else float("nan")}
+        stats = {"mean": np.mean, "median": np.median, "p90": lambda e: np.percentile(e, 90), "max": np.max}
+        out[jt] = {"n": len(errs)} | {f"axis_deg_{k}": float(f(errs)) if errs else float("nan")
+                                      for k, f in stats.items()}
     return out
+
+
+RECORDED = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
+"""A person's pulls on a noisy scan (``examples/recorded_cabinet``): a drawer, then two doors."""
+
+
+def recorded_axis_errors(estimator) -> list[float]:
+    """Axis error (deg) of ``estimator`` on each of :data:`RECORDED`'s interactions, against the joint
+    ``truth.json`` lists in the same place (y up, as the interactions)."""
+    import json
+
+    from houseditto.conventions import axis_angle_error
+    from houseditto.pipeline.recorded import load_interactions
+    from houseditto.scan_io import to_z_up
+
+    truth = json.loads((RECORDED / "truth.json").read_text())["joints"]
+    return [float(np.degrees(axis_angle_error(estimator.estimate(rec, rec.contact_before).axis,
+                                              to_z_up(np.asarray(j["axis"], np.float64)[None], "y")[0])))
+            for rec, j in zip(load_interactions(RECORDED / "interactions"), truth)]
 
 
 def main(argv=None) -> int:
@@ -107,9 +156,10 @@ def main(argv=None) -> int:
     ap.add_argument("--parts", type=int, default=4)
     ap.add_argument("--cache", default="data/geometry_speed_interactions.npz")
     ap.add_argument("--out", default="results/speed/geometry.json")
+    ap.add_argument("--noise", default="", help="sensor model of the interactions' looks (default: exact renders)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
-    samples = _load_or_collect(Path(args.cache), args.scenes, args.parts)
+    samples = _load_or_collect(Path(args.cache), args.scenes, args.parts, args.noise)
     model = ArticulationNet.from_checkpoint(packaged("articulation_full.pt"))
     base = GeometryConfig()
     methods = {"default": ArticulationEstimator(model, 1024, base)}
@@ -137,16 +187,26 @@ def main(argv=None) -> int:
                          and np.array_equal(a.mobile_before, b.mobile_before)))
     table = {m: _summary(rows[m], seconds[m]) for m in methods}
     table["SciPy's default tree"]["identical_to_default"] = all(same)
+    for m, method in methods.items():
+        if m != "plain icp":
+            table[m]["recorded_axis_deg"] = recorded_axis_errors(method)
     ref = table["default"]["seconds_median"]
-    print(f"{len(samples)} interactions ({args.scenes} val apartments)\n\n| method | s per estimate (median) | "
-          "× default | IoU | prismatic axis° mean / median | revolute axis° mean / median |\n|---|---|---|---|---|---|")
+    print(f"{len(samples)} interactions ({args.scenes} val apartments, looks {args.noise or 'exact'}); axis "
+          "errors in degrees: mean / median / 90th percentile / max\n\n"
+          "| method | s per estimate (median) | × default | IoU | prismatic axis | revolute axis "
+          "| recorded cabinet: drawer, doors |\n|---|---|---|---|---|---|---|")
+
+    def errors(t: dict) -> str:
+        return " / ".join(f"{t[f'axis_deg_{k}']:.2f}" for k in ("mean", "median", "p90", "max"))
+
     for m, t in table.items():
         t["speedup"] = ref / t["seconds_median"]
-        print(f"| {m} | {t['seconds_median']:.2f} | {t['speedup']:.2f} | {t['iou']:.3f} | "
-              f"{t['prismatic']['axis_deg_mean']:.2f} / {t['prismatic']['axis_deg_median']:.2f} | "
-              f"{t['revolute']['axis_deg_mean']:.2f} / {t['revolute']['axis_deg_median']:.2f} |")
+        recorded = ", ".join(f"{e:.2f}" for e in t.get("recorded_axis_deg", [])) or "—"
+        print(f"| {m} | {t['seconds_median']:.2f} | {t['speedup']:.2f} | {t['iou']:.3f} | {errors(t['prismatic'])} | "
+              f"{errors(t['revolute'])} | {recorded} |")
     print(f"\nSciPy's default tree: every estimate identical to the shipped one: {all(same)}")
-    atomic_write_json(args.out, {"interactions": len(samples), "methods": table, "cheaper": CHEAPER})
+    atomic_write_json(args.out, {"interactions": len(samples), "noise": args.noise, "methods": table,
+                                 "cheaper": CHEAPER})
     return 0
 
 

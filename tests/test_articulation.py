@@ -124,6 +124,29 @@ def test_candidate_fits_side_by_side_give_the_one_thread_estimate(pulled_door):
     assert np.array_equal(one.mobile_before, two.mobile_before) and np.array_equal(one.mobile_after, two.mobile_after)
 
 
+def test_estimates_sharing_a_fit_memo_are_the_estimates_without_it(pulled_door):
+    """Two network estimates of one interaction and the classical fit share the change-detection
+    candidate's fit through a FitMemo: fitted once, and every estimate is the one made without it."""
+    from dataclasses import replace
+
+    from houseditto.pipeline.geometric import FitMemo
+
+    res = pulled_door[3]
+    poor, (mb, _), (b, a) = _poor_network_estimate(pulled_door)
+    other = replace(poor, mobile_before=np.roll(mb, 50), axis=np.array([0.0, 0.2, 1.0]) / np.hypot(0.2, 1.0))
+    c0, c1 = res.observed.contact_before, res.observed.contact_after
+    memo = FitMemo()
+    shared = [refine_with_geometry(poor, b, a, c0, c1, memo=memo), refine_with_geometry(other, b, a, c0, c1, memo=memo),
+              geometric_only(b, a, c0, c1, memo=memo)]
+    alone = [refine_with_geometry(poor, b, a, c0, c1), refine_with_geometry(other, b, a, c0, c1),
+             geometric_only(b, a, c0, c1)]
+    assert memo.asked == 5 and memo.answered == 2  # the changed points' fit, made for the first estimate
+    for x, y in zip(shared, alone, strict=True):
+        assert x.source == y.source and x.joint_type == y.joint_type and x.state == y.state
+        assert np.array_equal(x.axis, y.axis) and np.array_equal(x.pivot, y.pivot)
+        assert np.array_equal(x.mobile_before, y.mobile_before) and np.array_equal(x.mobile_after, y.mobile_after)
+
+
 def test_an_unaccepted_fit_replaces_a_network_motion_that_explains_less(pulled_door):
     """With acceptance out of reach, the fit still wins against a wrong network motion (marked
     unaccepted), and loses to a network motion that explains the change as well as it does."""

@@ -38,6 +38,7 @@ from houseditto.eval.provenance import RESULT_FORMAT, provenance
 from houseditto.eval.recording import RecordingRobot, hotspot_pulls, loop_openings, score_interaction, truth_of
 from houseditto.eval.report import SCENES_DIR, write_report
 from houseditto.io_utils import atomic_write_json
+from houseditto.pipeline.geometric import FitMemo
 from houseditto.pipeline.system import SystemConfig
 from houseditto.weights import packaged
 
@@ -78,11 +79,12 @@ def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> tupl
     return {name: scene_hotspots(scan, scores, cfg.system, v) for name, v in verifiers.items()}, scores
 
 
-def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifier) -> tuple[dict, list]:
+def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifier, fits=None) -> tuple[dict, list]:
     """Ours' loop over ``hotspots`` (then the coverage tiles of the map ``scores``) with a fresh
     estimator, the tiles scored and the test-time re-ranking done by ``verifier`` (None: the map's
     order, no re-ranking): its counts, openings and part matches, and the recorded episodes (tried
-    hotspots that pulled)."""
+    hotspots that pulled). ``fits``: the scene's :class:`~houseditto.pipeline.geometric.FitMemo`, when
+    Table II will estimate these episodes again."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
     from houseditto.pipeline.system import load_estimator, scene_explore, scene_ranker, scene_regions, scene_tiles
@@ -91,7 +93,7 @@ def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifie
     ranker = scene_ranker(scan, cfg.system, verifier)
     regions = scene_regions(scan, cfg.system)
     tiles = scene_tiles(scan, scores, cfg.system, verifier, ranker, regions)
-    parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system)),
+    parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system, memo=fits)),
                                   scene_explore(scan, cfg.system), tiles=tiles, ranker=ranker, regions=regions)
     sim.reset()
     episodes = [e for e in robot.episodes if e["pulls"]]
@@ -103,14 +105,16 @@ def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifie
             "match": {k: v for k, v in match.items() if k != "matches"}}, episodes
 
 
-def _table2(episodes, joints, cfg: BenchmarkConfig) -> dict:
-    """Table II rows of every estimate ours made (see module docstring)."""
+def _table2(episodes, joints, cfg: BenchmarkConfig, fits=None) -> dict:
+    """Table II rows of every estimate ours made (see module docstring); ``fits``: the
+    :class:`~houseditto.pipeline.geometric.FitMemo` ours' loop estimated with (every method fits each
+    interaction's change-detection candidate: the same fit, made once)."""
     from houseditto.pipeline.geometric import geometric_only
     from houseditto.pipeline.system import load_estimator
 
     s = cfg.system
-    methods = {"ScrewNet-style": load_estimator(s, cfg.screwnet_weights, geometry=True),
-               "ours w/o heatmaps": load_estimator(s, cfg.no_heatmap_weights, geometry=True)}
+    methods = {"ScrewNet-style": load_estimator(s, cfg.screwnet_weights, geometry=True, memo=fits),
+               "ours w/o heatmaps": load_estimator(s, cfg.no_heatmap_weights, geometry=True, memo=fits)}
     rows: dict[str, list] = {k: [] for k in (*methods, "ours w/o refinement", "classical geometric fit",
                                              "ours, every round")}
     for e in episodes:
@@ -128,7 +132,8 @@ def _table2(episodes, joints, cfg: BenchmarkConfig) -> dict:
             for name, m in methods.items():
                 rows[name].append(score_interaction(m.estimate(seen, rec["centre"]), truth, before, after))
             rows["classical geometric fit"].append(score_interaction(
-                geometric_only(before.xyz, after.xyz, seen.contact_before, seen.contact_after, eyes=seen.eyes),
+                geometric_only(before.xyz, after.xyz, seen.contact_before, seen.contact_after, eyes=seen.eyes,
+                               memo=fits),
                 truth, before, after))
     return rows
 
@@ -157,12 +162,13 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
             baseline, baseline_scores = _hotspots(scan, cfg.annotation_weights, cfg,
                                                  {ANNOTATION: None, ANNOTATION_VERIFIED: baseline_verifier})
             lists |= baseline
+        fits = FitMemo()  # ours' loop and Table II fit each exploration interaction's changed points alike
         loops = {}
-        loops[OURS], episodes = _run_loop(sim, lists[OURS], scores, cfg, scan, q_scan, verifier)
+        loops[OURS], episodes = _run_loop(sim, lists[OURS], scores, cfg, scan, q_scan, verifier, fits)
         precision = {k: hotspot_pulls(sim, v, s.explore, cfg.precision_top_n) for k, v in lists.items()}
         for name, v in ((ANNOTATION, None), (ANNOTATION_VERIFIED, baseline_verifier)) if cfg.baselines else ():
             loops[name], _ = _run_loop(sim, lists[name], baseline_scores, cfg, scan, q_scan, v)
-        rows = _table2(episodes, joints, cfg)
+        rows = _table2(episodes, joints, cfg, fits)
     return {"format_version": RESULT_FORMAT, "scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],
             "precision_at_n": {"n": cfg.precision_top_n, "lists": precision}, "loops": loops, "table2": rows,

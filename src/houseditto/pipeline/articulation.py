@@ -13,20 +13,24 @@ from dataclasses import replace
 import numpy as np
 
 from houseditto.pipeline.consensus import consensus
-from houseditto.pipeline.geometric import GeometryConfig, refine_with_geometry
+from houseditto.pipeline.geometric import FitMemo, GeometryConfig, refine_with_geometry
 from houseditto.robot import Interaction
 from houseditto.types import JointEstimate
 
 
 class ArticulationEstimator:
     """The articulation network (``model``, on ``n_points`` per cloud) and, unless ``geometry`` is
-    None, the geometric stage; ``seed`` fixes the clouds' subsampling (the same input, the same estimate)."""
+    None, the geometric stage; ``seed`` fixes the clouds' subsampling (the same input, the same estimate);
+    ``memo``: a :class:`~houseditto.pipeline.geometric.FitMemo` the geometric stage's candidate fits
+    are shared through (estimators of one benchmark scene share one)."""
 
-    def __init__(self, model, n_points: int, geometry: GeometryConfig | None, seed: int = 0):
+    def __init__(self, model, n_points: int, geometry: GeometryConfig | None, seed: int = 0,
+                 memo: FitMemo | None = None):
         self.model = model.eval()
         self.n_points = n_points
         self.geometry = geometry
         self.seed = seed
+        self.memo = memo
 
     def estimate(self, interaction: Interaction, centre) -> JointEstimate:
         """The world-frame :class:`JointEstimate` of one interaction (world frame, metres); the clouds
@@ -59,4 +63,4 @@ class ArticulationEstimator:
             return est
         return refine_with_geometry(est, clouds[0].xyz.astype(np.float64), clouds[1].xyz.astype(np.float64),
                                     interaction.contact_before, interaction.contact_after, self.geometry,
-                                    interaction.eyes, interaction.contact_path)
+                                    interaction.eyes, interaction.contact_path, self.memo)

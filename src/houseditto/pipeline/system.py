@@ -85,16 +85,19 @@ def load_affordance(path: str | Path):
     return AffordanceNet.from_checkpoint(path)
 
 
-def load_estimator(cfg: SystemConfig, weights: str | Path | None = None, geometry: bool | None = None):
+def load_estimator(cfg: SystemConfig, weights: str | Path | None = None, geometry: bool | None = None,
+                   memo=None):
     """The articulation estimator of ``cfg`` (``weights``: other articulation weights; ``geometry``:
-    override ``cfg.geometry``); the observation points are the checkpoint's unless ``cfg.n_points``."""
+    override ``cfg.geometry``; ``memo``: a :class:`~houseditto.pipeline.geometric.FitMemo` its
+    geometric stage shares candidate fits through); the observation points are the checkpoint's
+    unless ``cfg.n_points``."""
     from houseditto.models.articulation import ArticulationNet
     from houseditto.pipeline.articulation import ArticulationEstimator
 
     model = ArticulationNet.from_checkpoint(weights or cfg.articulation_weights)
     use_geometry = cfg.geometry if geometry is None else geometry
     return ArticulationEstimator(model, cfg.n_points or model.inputs.n_points,
-                                 GeometryConfig() if use_geometry else None, seed=cfg.seed)
+                                 GeometryConfig() if use_geometry else None, seed=cfg.seed, memo=memo)
 
 
 def load_verifier(cfg: SystemConfig):

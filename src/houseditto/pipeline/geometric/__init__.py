@@ -12,12 +12,13 @@ Metres, radians, world frame (z up).
 from houseditto.pipeline.geometric.acceptance import geometric_only, motion_of, refine_with_geometry
 from houseditto.pipeline.geometric.config import GeometryConfig
 from houseditto.pipeline.geometric.evidence import changed_points
-from houseditto.pipeline.geometric.fit import acceptable, explained_fraction, fit_moving_part
+from houseditto.pipeline.geometric.fit import FitMemo, acceptable, explained_fraction, fit_moving_part
 from houseditto.pipeline.geometric.segmentation import fit_segmentation, part_segmentation
 from houseditto.pipeline.geometric.sliding import footprint_masks, sliding_fit_extension, sliding_part_extension
 from houseditto.pipeline.geometric.visibility import SeenSpace, seen_spaces
 
 __all__ = [
+    "FitMemo",
     "GeometryConfig",
     "SeenSpace",
     "acceptable",

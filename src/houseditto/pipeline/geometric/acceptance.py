@@ -23,7 +23,7 @@ from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, unit
 from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
 from houseditto.pipeline.geometric.contact import arc_of, held_by_contact
 from houseditto.pipeline.geometric.evidence import changed_points
-from houseditto.pipeline.geometric.fit import acceptable, explained_fraction, fit_moving_part, refit_from
+from houseditto.pipeline.geometric.fit import FitMemo, acceptable, explained_fraction, fit_moving_part, refit_from
 from houseditto.types import JointEstimate, JointSource
 
 DEFAULTS = GeometryConfig()
@@ -82,13 +82,14 @@ def _held(fit, mob_b, mob_a, screw, b, a, c0, c1, cfg: GeometryConfig, eyes, arc
 
 def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: np.ndarray, contact_before,
                          contact_after, cfg: GeometryConfig = DEFAULTS, eyes=None,
-                         contact_path: np.ndarray | None = None) -> JointEstimate:
+                         contact_path: np.ndarray | None = None, memo: FitMemo | None = None) -> JointEstimate:
     """The geometric stage (module docstring) seeded by the network's estimate ``est`` (world frame).
 
     ``xyz_before``, ``xyz_after``: (N, 3) clouds, metres, world frame; ``contact_before``,
     ``contact_after``: (3,); ``eyes``: the (before, after) camera positions (V, 3) when known;
-    ``contact_path``: (K, 3) the contact's positions along the pull when recorded. Returns
-    ``est`` with the fit's quality recorded when the fit does not replace it."""
+    ``contact_path``: (K, 3) the contact's positions along the pull when recorded; ``memo``: a
+    :class:`~houseditto.pipeline.geometric.fit.FitMemo` for the candidates' fits. Returns ``est`` with
+    the fit's quality recorded when the fit does not replace it."""
     b, a, c0, c1 = _clouds(xyz_before, xyz_after, contact_before, contact_after)
     arc = None
     if contact_path is not None and cfg.contact_min_bow_m is not None and cfg.contact_tolerance_m is not None:
@@ -97,7 +98,7 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
         arc.tilt_rad(cfg.contact_arc_floor_m, cfg.contact_arc_scatter))))
     r0, _ = motion_of(est)
     candidates = [(est.mobile_before, est.mobile_after, [r0]), (*changed_points(b, a, c0, c1, cfg), ())]
-    found = fit_moving_part(b, a, c0, c1, candidates, cfg, eyes=eyes)
+    found = fit_moving_part(b, a, c0, c1, candidates, cfg, eyes=eyes, memo=memo)
     if found is None:
         return est
     fit, mob_b, mob_a = found
@@ -117,15 +118,16 @@ def refine_with_geometry(est: JointEstimate, xyz_before: np.ndarray, xyz_after: 
 
 
 def geometric_only(xyz_before, xyz_after, contact_before, contact_after,
-                   cfg: GeometryConfig = DEFAULTS, eyes=None) -> JointEstimate:
+                   cfg: GeometryConfig = DEFAULTS, eyes=None, memo: FitMemo | None = None) -> JointEstimate:
     """The classical baseline, no network: change detection, then
     :func:`~houseditto.pipeline.geometric.fit.fit_moving_part` on the changed points alone (without
     the hinge-at-its-part prior, ``hinge_reach_m``, nor the contact's hold on the joint), and the
     screw of that motion (inputs as :func:`refine_with_geometry`). Without a usable fit: a
-    translation along the contact's displacement, confidence 0."""
+    translation along the contact's displacement, confidence 0. ``memo``: as :func:`refine_with_geometry`'s."""
     b, a, c0, c1 = _clouds(xyz_before, xyz_after, contact_before, contact_after)
     cand_b, cand_a = changed_points(b, a, c0, c1, cfg)
-    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a, ())], replace(cfg, hinge_reach_m=None), eyes=eyes)
+    found = fit_moving_part(b, a, c0, c1, [(cand_b, cand_a, ())], replace(cfg, hinge_reach_m=None), eyes=eyes,
+                            memo=memo)
     if found is None:
         return JointEstimate(PRISMATIC, unit(c1 - c0 + 1e-9), c0, float(np.linalg.norm(c1 - c0)), cand_b, cand_a,
                              JointSource.GEOMETRY, 0.0)

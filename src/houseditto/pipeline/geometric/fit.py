@@ -5,6 +5,9 @@ Clouds (N, 3) float64, metres, world frame; a motion is ``(R (3, 3), t (3,))``: 
 
 from __future__ import annotations
 
+import hashlib
+from dataclasses import replace
+
 import numpy as np
 
 from houseditto.pipeline.geometric.config import SPACE_DIM, GeometryConfig
@@ -176,6 +179,41 @@ def _hinge_at_part(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache, 
     return refit
 
 
+class FitMemo:
+    """Each candidate's fit in :func:`fit_moving_part` (its start and refinement) under a digest of all
+    it reads — the clouds, the contacts, the candidate's masks and extra starts, the config — for a
+    caller that fits the same candidate more than once: the benchmark's estimators each fit every
+    interaction's change-detection candidate, and the classical fit is that candidate alone. Answers
+    are the fits themselves, so every estimate is what it is without the memo. ``asked`` /
+    ``answered``: candidate fits asked for and, of them, found."""
+
+    def __init__(self):
+        self._fits: dict[bytes, object] = {}
+        self.asked = self.answered = 0
+
+    def fit(self, key: bytes, compute):
+        """The fit stored under ``key``, else ``compute()``, stored."""
+        self.asked += 1
+        if key in self._fits:
+            self.answered += 1
+        else:
+            self._fits[key] = compute()
+        return self._fits[key]
+
+
+def _digest(*parts) -> bytes:
+    """A digest of arrays (dtype, shape and bytes) and of other values' ``repr``."""
+    h = hashlib.blake2b(digest_size=20)
+    for x in parts:
+        if isinstance(x, np.ndarray):
+            x = np.ascontiguousarray(x)
+            h.update(f"{x.dtype}{x.shape}".encode())
+            h.update(x.tobytes())
+        else:
+            h.update(repr(x).encode())
+    return h.digest()
+
+
 def _map_threads(fn, items: list) -> list:
     """``[fn(x) for x in items]``, side by side on up to :func:`~houseditto.threads.compute_threads`
     threads (the candidates' fits share only read-only clouds and trees: the same results in the same
@@ -191,7 +229,7 @@ def _map_threads(fn, items: list) -> list:
         return list(pool.map(fn, items))
 
 
-def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
+def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None, memo: FitMemo | None = None):
     """Motion of the moving part from noisy candidate point sets, each refined on its own points.
 
     ``candidates``: (before mask, after mask, extra start rotations (3, 3) — the network's motion for
@@ -205,7 +243,8 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     its part is refit flipped (:func:`_hinge_at_part`). Returns (fit,
     mobile_before, mobile_after — the whole part's :func:`part_segmentation`), or None without a usable candidate
     set. ``c0``, ``c1`` (3,): the contact before and after; ``eyes``: the clouds' camera positions
-    (before (V, 3), after (V, 3)), for the final segmentation (:func:`seen_spaces`).
+    (before (V, 3), after (V, 3)), for the final segmentation (:func:`seen_spaces`). ``memo``: a
+    :class:`FitMemo` the candidates' fits are looked up in and stored to.
     """
     from houseditto.geometry import rotation_angle
 
@@ -214,10 +253,19 @@ def fit_moving_part(b, a, c0, c1, candidates, cfg: GeometryConfig, eyes=None):
     anchor = (c0, c1, cfg.anchor_weight)
     usable = [c for c in candidates if c[0].sum() >= cfg.min_points and c[1].sum() >= cfg.min_points]
 
+    # the candidates' fits never read hinge_reach_m (only the flip after them does, _hinge_at_part)
+    clouds = None if memo is None else _digest(b, a, np.asarray(c0), np.asarray(c1), replace(cfg, hinge_reach_m=None))
+
     def candidate_fit(candidate):
         mb, ma, extra_starts = candidate
-        r, t = _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg, anchor)
-        return _refine(b, a, r, t, c0, c1, cfg, cache, anchor)
+
+        def compute():
+            r, t = _start(b, a, mb, ma, c0, c1, extra_starts, score, cfg, anchor)
+            return _refine(b, a, r, t, c0, c1, cfg, cache, anchor)
+
+        if memo is None:
+            return compute()
+        return memo.fit(_digest(clouds, np.asarray(mb), np.asarray(ma), *map(np.asarray, extra_starts)), compute)
 
     results = []
     for fit in _map_threads(candidate_fit, usable):
