@@ -179,6 +179,10 @@ def _hinge_at_part(b, a, fit, mob_b, c0, c1, score, cfg: GeometryConfig, cache, 
     return refit
 
 
+MEMO_DIGEST_BYTES = 20
+"""Length of a :class:`FitMemo` key: a BLAKE2b digest of a fit's inputs (160 bits: no two differ by chance)."""
+
+
 class FitMemo:
     """Each candidate's fit in :func:`fit_moving_part` (its start and refinement) under a digest of all
     it reads — the clouds, the contacts, the candidate's masks and extra starts, the config — for a
@@ -203,7 +207,7 @@ class FitMemo:
 
 def _digest(*parts) -> bytes:
     """A digest of arrays (dtype, shape and bytes) and of other values' ``repr``."""
-    h = hashlib.blake2b(digest_size=20)
+    h = hashlib.blake2b(digest_size=MEMO_DIGEST_BYTES)
     for x in parts:
         if isinstance(x, np.ndarray):
             x = np.ascontiguousarray(x)
