@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from houseditto.pipeline.affordance_map import BlockConfig
-from houseditto.pipeline.geometric import GeometryConfig
+from houseditto.pipeline.geometric import FitMemo, GeometryConfig
 from houseditto.pipeline.loop import ExploreConfig
 from houseditto.pipeline.smoothing import SmoothConfig
 from houseditto.pipeline.verifier import VerifyConfig
@@ -86,7 +86,7 @@ def load_affordance(path: str | Path):
 
 
 def load_estimator(cfg: SystemConfig, weights: str | Path | None = None, geometry: bool | None = None,
-                   memo=None):
+                   memo: FitMemo | None = None):
     """The articulation estimator of ``cfg`` (``weights``: other articulation weights; ``geometry``:
     override ``cfg.geometry``; ``memo``: a :class:`~houseditto.pipeline.geometric.FitMemo` its
     geometric stage shares candidate fits through); the observation points are the checkpoint's
