@@ -24,6 +24,7 @@ estimates: checked, ``identical_to_default``).
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from contextlib import contextmanager
@@ -129,19 +130,26 @@ RECORDED = Path(__file__).resolve().parents[1] / "examples" / "recorded_cabinet"
 """A person's pulls on a noisy scan (``examples/recorded_cabinet``): a drawer, then two doors."""
 
 
-def recorded_axis_errors(estimator) -> list[float]:
-    """Axis error (deg) of ``estimator`` on each of :data:`RECORDED`'s interactions, against the joint
-    ``truth.json`` lists in the same place (y up, as the interactions)."""
+@functools.cache
+def _recorded() -> list[tuple]:
+    """:data:`RECORDED`'s interactions, each with its true joint axis (3,) z up (``truth.json`` lists the
+    joints in the interactions' order, y up as they are), read once."""
     import json
 
-    from houseditto.conventions import axis_angle_error
     from houseditto.pipeline.recorded import load_interactions
     from houseditto.scan_io import to_z_up
 
     truth = json.loads((RECORDED / "truth.json").read_text())["joints"]
-    return [float(np.degrees(axis_angle_error(estimator.estimate(rec, rec.contact_before).axis,
-                                              to_z_up(np.asarray(j["axis"], np.float64)[None], "y")[0])))
+    return [(rec, to_z_up(np.asarray(j["axis"], np.float64)[None], "y")[0])
             for rec, j in zip(load_interactions(RECORDED / "interactions"), truth)]
+
+
+def recorded_axis_errors(estimator) -> list[float]:
+    """Axis error (deg) of ``estimator`` on each of :data:`RECORDED`'s interactions."""
+    from houseditto.conventions import axis_angle_error
+
+    return [float(np.degrees(axis_angle_error(estimator.estimate(rec, rec.contact_before).axis, axis)))
+            for rec, axis in _recorded()]
 
 
 def main(argv=None) -> int:
