@@ -16,9 +16,10 @@ errors on :data:`RECORDED`'s noisy scan (:func:`recorded_axis_errors`). Methods:
 cheaper ones (:data:`CHEAPER`), and *plain ICP*: trimmed point-to-point ICP
 (:func:`houseditto.geometry.icp`) of the before points within ``reach_m`` of the contact onto the after
 cloud, started at the contact's displacement, read as a screw (no segmentation, no starts, no
-acceptance); and *SciPy's default tree*: the shipped estimator with every k-d tree built as SciPy builds
-it by default instead of :func:`houseditto.geometry.nn_tree`'s layout (the same answers, so the same
-estimates: checked, ``identical_to_default``).
+acceptance); and the shipped estimator with every :func:`houseditto.geometry.nn_tree` a SciPy tree
+instead of pykdtree's (:data:`SCIPY_TREES`: the sliding-midpoint layout of
+:func:`houseditto.geometry.scipy_tree`, the tree before 2026-12-25, and SciPy's default layout): the
+same answers, so the same estimates (checked, ``identical_to_default``).
 """
 
 from __future__ import annotations
@@ -100,15 +101,20 @@ def plain_icp(s: dict, cfg: GeometryConfig):
                          np.zeros(len(a), bool), "plain icp", 1.0, fit.rmse_m, fit.inlier_ratio)
 
 
+SCIPY_TREES = {"SciPy's sliding-midpoint tree": "scipy_tree", "SciPy's default tree": "cKDTree"}
+"""The SciPy layouts tried in place of :func:`houseditto.geometry.nn_tree`: method name → builder."""
+
+
 @contextmanager
-def _scipy_default_tree():
-    """Within the block, :func:`houseditto.geometry.nn_tree` builds SciPy's default tree (the modules
-    import it when called, so they all see the swap)."""
+def _nn_tree_from(builder: str):
+    """Within the block, :func:`houseditto.geometry.nn_tree` builds a SciPy tree (``builder``, a
+    :data:`SCIPY_TREES` value; the modules import ``nn_tree`` when called, so they all see the swap)."""
     from scipy.spatial import cKDTree
 
     import houseditto.geometry as geometry
 
-    shipped, geometry.nn_tree = geometry.nn_tree, cKDTree
+    shipped = geometry.nn_tree
+    geometry.nn_tree = geometry.scipy_tree if builder == "scipy_tree" else cKDTree
     try:
         yield
     finally:
@@ -173,28 +179,31 @@ def main(argv=None) -> int:
     methods = {"default": ArticulationEstimator(model, 1024, base)}
     methods |= {name: ArticulationEstimator(model, 1024, replace(base, **o)) for name, o in CHEAPER.items()}
     methods["plain icp"] = "plain icp"
-    methods["SciPy's default tree"] = methods["default"]
+    methods |= dict.fromkeys(SCIPY_TREES, methods["default"])
     rows = {m: [] for m in methods}
     seconds = {m: [] for m in methods}
-    same = []
+    same = {name: [] for name in SCIPY_TREES}
     for s in samples:  # interleaved: every method on this interaction, then the next
         ests = {}
         for name, method in methods.items():
             t = time.perf_counter()
             if method == "plain icp":
                 ests[name] = plain_icp(s, base)
-            elif name == "SciPy's default tree":
-                with _scipy_default_tree():
+            elif name in SCIPY_TREES:
+                with _nn_tree_from(SCIPY_TREES[name]):
                     ests[name] = articulation_eval.estimate(method, s)
             else:
                 ests[name] = articulation_eval.estimate(method, s)
             seconds[name].append(time.perf_counter() - t)
             rows[name].append(articulation_eval.score(ests[name], s))
-        a, b = ests["default"], ests["SciPy's default tree"]
-        same.append(bool(np.array_equal(a.axis, b.axis) and np.array_equal(a.pivot, b.pivot)
-                         and np.array_equal(a.mobile_before, b.mobile_before)))
+        a = ests["default"]
+        for name in SCIPY_TREES:
+            b = ests[name]
+            same[name].append(bool(np.array_equal(a.axis, b.axis) and np.array_equal(a.pivot, b.pivot)
+                                   and np.array_equal(a.mobile_before, b.mobile_before)))
     table = {m: _summary(rows[m], seconds[m]) for m in methods}
-    table["SciPy's default tree"]["identical_to_default"] = all(same)
+    for name in SCIPY_TREES:
+        table[name]["identical_to_default"] = all(same[name])
     for m, method in methods.items():
         if m != "plain icp":
             table[m]["recorded_axis_deg"] = recorded_axis_errors(method)
@@ -212,7 +221,8 @@ def main(argv=None) -> int:
         recorded = ", ".join(f"{e:.2f}" for e in t.get("recorded_axis_deg", [])) or "—"
         print(f"| {m} | {t['seconds_median']:.2f} | {t['speedup']:.2f} | {t['iou']:.3f} | {errors(t['prismatic'])} | "
               f"{errors(t['revolute'])} | {recorded} |")
-    print(f"\nSciPy's default tree: every estimate identical to the shipped one: {all(same)}")
+    for name in SCIPY_TREES:
+        print(f"\n{name}: every estimate identical to the shipped one: {all(same[name])}")
     atomic_write_json(args.out, {"interactions": len(samples), "noise": args.noise, "methods": table,
                                  "cheaper": CHEAPER})
     return 0

@@ -143,9 +143,12 @@ def test_normals_face_the_cameras_that_see_them_not_the_nearest():
 
 
 def test_nn_tree_answers_as_scipys_default_tree():
-    """The faster tree layout changes which cells a search visits, never the answer: on a scan-like
-    cloud (a dense slab, duplicated points) queried from on and far off its surface, the k nearest
-    distances and every ball are SciPy's."""
+    """pykdtree's search and the ball queries' layout change how the answer is found, never the
+    answer: on a scan-like cloud (a dense slab, duplicated points) queried from on and far off its
+    surface, the nearest distances and indices, the k nearest distances, the bounded queries' misses,
+    every ball and every pair are SciPy's default tree's, and the nearest point is SciPy's (of two
+    copies of a point, either); so are a single point's scalars, a batch (S, M, 3)'s shape, a short
+    neighbour list's padding and an empty cloud's answers."""
     from scipy.spatial import cKDTree
 
     rng = np.random.default_rng(3)
@@ -154,9 +157,41 @@ def test_nn_tree_answers_as_scipys_default_tree():
     queries = np.concatenate([slab[::7] + rng.normal(0, 0.01, (len(slab[::7]), 3)),
                               rng.uniform(-1, 2, (500, 3))])
     ours, ref = nn_tree(cloud), cKDTree(cloud)
+    (d, i), (d_ref, i_ref) = ours.query(queries), ref.query(queries)
+    np.testing.assert_array_equal(d, d_ref)
+    np.testing.assert_array_equal(cloud[i], cloud[i_ref])  # a duplicated point: either copy
+    assert np.mean(i == i_ref) > 0.9 and np.all((i == i_ref) | (i_ref < 500) | (i_ref >= 6000))
     for k in (1, 8):
         np.testing.assert_array_equal(ours.query(queries, k=k)[0], ref.query(queries, k=k)[0])
-    np.testing.assert_array_equal(ours.query(queries, distance_upper_bound=0.05)[0],
-                                  ref.query(queries, distance_upper_bound=0.05)[0])
+    bounded = {"distance_upper_bound": 0.05}
+    (d, i), (d_ref, i_ref) = ours.query(queries, **bounded), ref.query(queries, **bounded)
+    np.testing.assert_array_equal(d, d_ref)
+    np.testing.assert_array_equal(np.isinf(d), i == len(cloud))
     for q in queries[::97]:
         assert sorted(ours.query_ball_point(q, 0.1)) == sorted(ref.query_ball_point(q, 0.1))
+    assert ours.query_pairs(0.004) == ref.query_pairs(0.004)  # sets of (i, j), i < j
+    one = ours.query(queries[0])
+    assert np.ndim(one[0]) == 0 and one == ref.query(queries[0])
+    assert ours.query(queries[:12].reshape(3, 4, 3))[0].shape == (3, 4)
+    few = cloud[:5]
+    for got, want in zip(nn_tree(few).query(queries[:9], k=8), cKDTree(few).query(queries[:9], k=8)):
+        np.testing.assert_array_equal(got, want)  # three missing neighbours each: inf, index 5
+    for got, want in zip(nn_tree(cloud[:0]).query(queries[:4]), cKDTree(cloud[:0]).query(queries[:4])):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_nn_tree_searches_on_one_openmp_thread():
+    """pykdtree's OpenMP runtime runs one thread whatever ``OMP_NUM_THREADS`` says, and the variable is
+    left as it was (torch's runtime reads it): checked in a fresh interpreter told to use 2 threads."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, os, threadpoolctl\n"
+            "from houseditto.geometry import nn_tree\n"
+            "nn_tree(np.ones((4, 3))).query(np.zeros((2, 3)))\n"
+            "libs = [i for i in threadpoolctl.threadpool_info() if 'pykdtree' in i['filepath']]\n"
+            "print(len(libs), libs[0]['num_threads'], os.environ['OMP_NUM_THREADS'])\n")
+    out = subprocess.run([sys.executable, "-c", code], env=os.environ | {"OMP_NUM_THREADS": "2"},
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["1", "1", "2"]

@@ -1,4 +1,4 @@
-"""benchmarks/geometry_speed.py's own parts: its noisy looks and its recorded-cabinet column."""
+"""benchmarks/geometry_speed.py's own parts: its noisy looks, its recorded-cabinet column and its SciPy trees."""
 
 from __future__ import annotations
 
@@ -38,3 +38,27 @@ def test_the_shipped_estimator_reads_the_recorded_cabinets_three_parts_within_a_
     net = ArticulationNet.from_checkpoint(packaged("articulation_full.pt"))
     errors = speed.recorded_axis_errors(ArticulationEstimator(net, 1024, GeometryConfig()))
     assert len(errors) == 3 and max(errors) < 1.0, errors
+
+
+def test_every_scipy_tree_gives_the_shipped_estimate_of_a_noisy_recorded_pull():
+    """pykdtree's nearest neighbours against SciPy's two layouts, through the whole estimator on the
+    recorded cabinet's first pull (a person's, on a noisy scan): the same axis, pivot and segmentation
+    to the last bit, and ``nn_tree`` back as shipped after each block."""
+    import houseditto.geometry as geometry
+    from houseditto.models.articulation import ArticulationNet
+    from houseditto.pipeline.articulation import ArticulationEstimator
+    from houseditto.pipeline.geometric import GeometryConfig
+    from houseditto.weights import packaged
+
+    speed = load_benchmark("geometry_speed")
+    net = ArticulationNet.from_checkpoint(packaged("articulation_full.pt"))
+    estimator = ArticulationEstimator(net, 1024, GeometryConfig())
+    rec = speed._recorded()[0][0]
+    shipped_tree, shipped = geometry.nn_tree, estimator.estimate(rec, rec.contact_before)
+    for builder in speed.SCIPY_TREES.values():
+        with speed._nn_tree_from(builder):
+            assert geometry.nn_tree is not shipped_tree
+            est = estimator.estimate(rec, rec.contact_before)
+        assert geometry.nn_tree is shipped_tree
+        for field in ("axis", "pivot", "mobile_before", "mobile_after"):
+            assert np.array_equal(getattr(est, field), getattr(shipped, field)), (builder, field)

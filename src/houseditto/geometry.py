@@ -5,6 +5,7 @@ All inputs are world-frame points in metres; a rigid motion maps ``x ↦ R x + t
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,18 +13,94 @@ import numpy as np
 from houseditto.conventions import PRISMATIC, REVOLUTE
 
 
-def nn_tree(points: np.ndarray):
-    """A k-d tree (:class:`scipy.spatial.cKDTree`) of ``points`` (N, 3) for exact nearest-neighbour
-    queries, built by the sliding-midpoint rule without shrinking cells to their points
-    (``balanced_tree=False, compact_nodes=False``): on scan clouds a query from off the surface (an ICP
-    start turned away, a moved part) searches several times fewer cells than in SciPy's default tree —
-    on 37 val interactions (``benchmarks/geometry_speed.py``'s) the geometric stage ran 1.38× faster,
-    every estimate identical. The geometric stage and the loop's change tests use it; a ball query's
-    points come out in an order that depends on the layout, so where that order feeds a random draw
-    (the verifier's crops) SciPy's default tree stays."""
+class NearestTree:
+    """Exact nearest-neighbour queries of a fixed cloud ``points`` (N, 3), metres: :meth:`query` answers
+    as :meth:`scipy.spatial.cKDTree.query` does — the same distances and indices (int64; a missing
+    neighbour is distance ``inf`` and index N; of two copies of a point, either) — the nearest one from
+    :mod:`pykdtree`'s tree, whose float64 queries run about 1.9× and builds 2.3× faster than SciPy's on
+    scan clouds (one thread; identical answers on 110,000 queries of 22 val interactions,
+    ``benchmarks/geometry_speed.py``); the k nearest, ball and pair queries go to a SciPy tree built on
+    their first call (:func:`scipy_tree`: several times fewer cells searched than SciPy's default tree
+    for queries from off the surface). Of two points at exactly the same distance (copies, or mirror
+    images in a rendered grid), pykdtree's search may find the other one first: every distance is the
+    same, and a copy the same position; in a whole evaluation of val apartment 3 (every loop and
+    baseline) such ties came only in distance-only queries and in the network's labels, which
+    :func:`scipy_tree` looks up. pykdtree runs its queries on one OpenMP thread (:func:`_pykdtree`): the
+    package's parallel work is whole fits side by side (:mod:`houseditto.threads`)."""
+
+    def __init__(self, points: np.ndarray):
+        self.data = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        self.n = len(self.data)
+        self._fast = _pykdtree().KDTree(self.data) if self.n else None
+        self._scipy = None
+
+    def query(self, x, k: int = 1, distance_upper_bound: float = np.inf):
+        """Distances and indices of the ``k`` nearest points to each of ``x`` (..., 3), nearer than
+        ``distance_upper_bound``: shaped (...) for ``k`` = 1, else (..., k) — a point (3,) gives scalars.
+        ``k`` > 1 goes to the SciPy tree: pykdtree may list equidistant neighbours (common in a voxel
+        grid's cloud) in another order, and a neighbourhood's sums would change in the last bits."""
+        if k != 1:
+            return self._scipy_tree().query(x, k=k, distance_upper_bound=distance_upper_bound)
+        x = np.asarray(x, dtype=np.float64)
+        q = np.ascontiguousarray(x.reshape(-1, 3))
+        if self._fast is None or len(q) == 0:
+            dist, idx = np.full(len(q), np.inf), np.full(len(q), self.n, np.int64)
+        else:
+            bound = None if np.isinf(distance_upper_bound) else float(distance_upper_bound)
+            dist, idx = self._fast.query(q, distance_upper_bound=bound)
+            idx = idx.astype(np.int64)  # a miss: index N and distance inf, as SciPy's
+        return dist.reshape(x.shape[:-1])[()], idx.reshape(x.shape[:-1])[()]
+
+    def query_ball_point(self, x, r: float, **kwargs):
+        """:meth:`scipy.spatial.cKDTree.query_ball_point` of the cloud."""
+        return self._scipy_tree().query_ball_point(x, r, **kwargs)
+
+    def query_pairs(self, r: float, **kwargs):
+        """:meth:`scipy.spatial.cKDTree.query_pairs` of the cloud."""
+        return self._scipy_tree().query_pairs(r, **kwargs)
+
+    def _scipy_tree(self):
+        if self._scipy is None:
+            self._scipy = scipy_tree(self.data)
+        return self._scipy
+
+
+def scipy_tree(points: np.ndarray):
+    """:class:`scipy.spatial.cKDTree` of ``points`` (N, 3) laid out by the sliding-midpoint rule without
+    shrinking cells to their points (``balanced_tree=False, compact_nodes=False``; same answers as
+    SciPy's default layout, found in fewer cells). For a query whose nearest index picks a value of
+    its own (a label, not a position), where a point equidistant from two (mirror-image pixels of a
+    rendered plane are common) must take the one SciPy's search finds first, as every record was made."""
     from scipy.spatial import cKDTree
 
     return cKDTree(points, balanced_tree=False, compact_nodes=False)
+
+
+def nn_tree(points: np.ndarray) -> NearestTree:
+    """A :class:`NearestTree` of ``points`` (N, 3). The geometric stage and the loop's change tests use
+    it; a ball query's points come out in an order that depends on the layout, so where that order
+    feeds a random draw (the verifier's crops) SciPy's default tree stays."""
+    return NearestTree(points)
+
+
+@functools.cache
+def _pykdtree():
+    """:mod:`pykdtree.kdtree`, its OpenMP runtime started on one thread: its own copy of libgomp reads
+    ``OMP_NUM_THREADS`` once, when it loads, for every thread of the process (a later
+    ``omp_set_num_threads`` would set only the calling thread's), so the variable is 1 during the import
+    and as it was after — torch's runtime, loaded later, still reads the caller's setting."""
+    import importlib
+    import os
+
+    before = os.environ.get("OMP_NUM_THREADS")
+    os.environ["OMP_NUM_THREADS"] = "1"
+    try:
+        return importlib.import_module("pykdtree.kdtree")
+    finally:
+        if before is None:
+            del os.environ["OMP_NUM_THREADS"]
+        else:
+            os.environ["OMP_NUM_THREADS"] = before
 
 
 def kabsch(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -37,7 +37,7 @@ class ArticulationEstimator:
         are expressed relative to ``centre`` (3,) — the grasped point — as in training."""
         import torch
 
-        from houseditto.geometry import nn_tree
+        from houseditto.geometry import scipy_tree
 
         rng = np.random.default_rng(self.seed)
         centre = np.asarray(centre, dtype=np.float64)
@@ -56,7 +56,7 @@ class ArticulationEstimator:
         local = consensus(inputs[0][:, :3], inputs[1][:, :3], out, self.model.cfg.variant)
         masks = []
         for cloud, pick, m in zip(clouds, picks, (local.mobile_before, local.mobile_after)):
-            _, nn_idx = nn_tree(cloud.xyz[pick]).query(cloud.xyz)
+            _, nn_idx = scipy_tree(cloud.xyz[pick]).query(cloud.xyz)  # labels: ties as SciPy breaks them
             masks.append(m[nn_idx])
         est = replace(local, pivot=local.pivot + centre, mobile_before=masks[0], mobile_after=masks[1])
         if self.geometry is None:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from houseditto.conventions import VOXEL_SIZE_M, unit
-from houseditto.geometry import roughness
+from houseditto.geometry import nn_tree, roughness
 from houseditto.sim.camera import Camera, SensorNoise, capture, concatenate, fuse, voxel_downsample, voxel_firsts
 from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
 
@@ -252,7 +252,7 @@ def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> 
         idx = order[rounds == r]
         idx = idx[voxel_firsts(cloud.xyz[idx], cfg.voxel_m)]
         if kept:
-            tree = cKDTree(cloud.xyz[np.concatenate(kept)])
+            tree = nn_tree(cloud.xyz[np.concatenate(kept)])  # distances only: pykdtree's are SciPy's
             gap = tree.query(cloud.xyz[idx], distance_upper_bound=cfg.fill_m + cfg.ray_radius_m)[0]
             same = gap <= cfg.ray_radius_m  # on a kept surface
             todo = np.flatnonzero(np.isfinite(gap) & ~same)  # near one: probe along the ray (farther: a new face)
