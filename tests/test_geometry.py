@@ -195,3 +195,26 @@ def test_nn_tree_searches_on_one_openmp_thread():
     out = subprocess.run([sys.executable, "-c", code], env=os.environ | {"OMP_NUM_THREADS": "2"},
                          capture_output=True, text=True, check=True).stdout.split()
     assert out == ["1", "1", "2"]
+
+
+def test_nn_tree_without_pykdtree_answers_from_scipy_with_one_warning():
+    """Where pykdtree cannot load (a platform whose wheel wants an OpenMP library it lacks), every
+    query goes to SciPy's tree — the same answers — and the log says so once: checked in a fresh
+    interpreter in which importing pykdtree fails."""
+    import subprocess
+    import sys
+
+    code = ("import sys, logging, numpy as np\n"
+            "sys.modules['pykdtree'] = None\n"  # importing it now raises ImportError
+            "logging.basicConfig(level=logging.WARNING, format='%(message)s')\n"
+            "from scipy.spatial import cKDTree\n"
+            "from houseditto.geometry import nn_tree\n"
+            "rng = np.random.default_rng(0); cloud, q = rng.uniform(0, 1, (500, 3)), rng.uniform(-1, 2, (50, 3))\n"
+            "for _ in range(2):\n"
+            "    got = nn_tree(cloud).query(q, distance_upper_bound=0.3)\n"
+            "    want = cKDTree(cloud).query(q, distance_upper_bound=0.3)\n"
+            "    assert all(np.array_equal(a, b) for a, b in zip(got, want))\n"
+            "print('ok')\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout.split() == ["ok"]
+    assert run.stderr.count("pykdtree could not be loaded") == 1, run.stderr

@@ -31,7 +31,8 @@ class NearestTree:
     def __init__(self, points: np.ndarray):
         self.data = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
         self.n = len(self.data)
-        self._fast = _pykdtree().KDTree(self.data) if self.n else None
+        fast = _pykdtree()
+        self._fast = fast.KDTree(self.data) if self.n and fast is not None else None
         self._scipy = None
 
     def query(self, x, k: int = 1, distance_upper_bound: float = np.inf):
@@ -39,16 +40,12 @@ class NearestTree:
         ``distance_upper_bound``: shaped (...) for ``k`` = 1, else (..., k) — a point (3,) gives scalars.
         ``k`` > 1 goes to the SciPy tree: pykdtree may list equidistant neighbours (common in a voxel
         grid's cloud) in another order, and a neighbourhood's sums would change in the last bits."""
-        if k != 1:
+        if k != 1 or self._fast is None:  # also an empty cloud, or no pykdtree
             return self._scipy_tree().query(x, k=k, distance_upper_bound=distance_upper_bound)
         x = np.asarray(x, dtype=np.float64)
-        q = np.ascontiguousarray(x.reshape(-1, 3))
-        if self._fast is None or len(q) == 0:
-            dist, idx = np.full(len(q), np.inf), np.full(len(q), self.n, np.int64)
-        else:
-            bound = None if np.isinf(distance_upper_bound) else float(distance_upper_bound)
-            dist, idx = self._fast.query(q, distance_upper_bound=bound)
-            idx = idx.astype(np.int64)  # a miss: index N and distance inf, as SciPy's
+        bound = None if np.isinf(distance_upper_bound) else float(distance_upper_bound)
+        dist, idx = self._fast.query(np.ascontiguousarray(x.reshape(-1, 3)), distance_upper_bound=bound)
+        idx = idx.astype(np.int64)  # a miss: index N and distance inf, as SciPy's
         return dist.reshape(x.shape[:-1])[()], idx.reshape(x.shape[:-1])[()]
 
     def query_ball_point(self, x, r: float, **kwargs):
@@ -88,14 +85,21 @@ def _pykdtree():
     """:mod:`pykdtree.kdtree`, its OpenMP runtime started on one thread: its own copy of libgomp reads
     ``OMP_NUM_THREADS`` once, when it loads, for every thread of the process (a later
     ``omp_set_num_threads`` would set only the calling thread's), so the variable is 1 during the import
-    and as it was after — torch's runtime, loaded later, still reads the caller's setting."""
+    and as it was after — torch's runtime, loaded later, still reads the caller's setting. None, with
+    one warning, where it cannot load (a platform whose wheel wants an OpenMP library it lacks): the
+    queries then go to SciPy's tree, with the same answers, only slower."""
     import importlib
+    import logging
     import os
 
     before = os.environ.get("OMP_NUM_THREADS")
     os.environ["OMP_NUM_THREADS"] = "1"
     try:
         return importlib.import_module("pykdtree.kdtree")
+    except (ImportError, OSError) as e:
+        logging.getLogger("houseditto").warning("pykdtree could not be loaded (%s): nearest neighbours from "
+                                                "SciPy's k-d tree instead (the same answers, slower)", e)
+        return None
     finally:
         if before is None:
             del os.environ["OMP_NUM_THREADS"]
