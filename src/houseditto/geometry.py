@@ -6,6 +6,7 @@ All inputs are world-frame points in metres; a rigid motion maps ``x ↦ R x + t
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,6 +81,11 @@ def nn_tree(points: np.ndarray) -> NearestTree:
     return NearestTree(points)
 
 
+_PYKDTREE_IMPORT = threading.Lock()
+"""Held while :func:`_pykdtree` sets and restores ``OMP_NUM_THREADS``, so that two threads' first
+trees cannot leave the variable at 1."""
+
+
 @functools.cache
 def _pykdtree():
     """:mod:`pykdtree.kdtree`, its OpenMP runtime started on one thread: its own copy of libgomp reads
@@ -92,19 +98,20 @@ def _pykdtree():
     import logging
     import os
 
-    before = os.environ.get("OMP_NUM_THREADS")
-    os.environ["OMP_NUM_THREADS"] = "1"
-    try:
-        return importlib.import_module("pykdtree.kdtree")
-    except (ImportError, OSError) as e:
-        logging.getLogger("houseditto").warning("pykdtree could not be loaded (%s): nearest neighbours from "
-                                                "SciPy's k-d tree instead (the same answers, slower)", e)
-        return None
-    finally:
-        if before is None:
-            del os.environ["OMP_NUM_THREADS"]
-        else:
-            os.environ["OMP_NUM_THREADS"] = before
+    with _PYKDTREE_IMPORT:
+        before = os.environ.get("OMP_NUM_THREADS")
+        os.environ["OMP_NUM_THREADS"] = "1"
+        try:
+            return importlib.import_module("pykdtree.kdtree")
+        except (ImportError, OSError) as e:
+            logging.getLogger("houseditto").warning("pykdtree could not be loaded (%s): nearest neighbours "
+                                                    "from SciPy's k-d tree instead (the same answers, slower)", e)
+            return None
+        finally:
+            if before is None:
+                del os.environ["OMP_NUM_THREADS"]
+            else:
+                os.environ["OMP_NUM_THREADS"] = before
 
 
 def kabsch(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
