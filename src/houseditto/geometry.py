@@ -26,8 +26,7 @@ class NearestTree:
     images in a rendered grid), pykdtree's search may find the other one first: every distance is the
     same, and a copy the same position; in a whole evaluation of val apartment 3 (every loop and
     baseline) such ties came only in distance-only queries and in the network's labels, which
-    :func:`scipy_tree` looks up (as :attr:`scipy` looks up the contact's piece: every lookup of a value
-    by a nearest index). pykdtree runs its queries on one OpenMP thread (:func:`_pykdtree`): the
+    :func:`scipy_tree` looks up. pykdtree runs its queries on one OpenMP thread (:func:`_pykdtree`): the
     package's parallel work is whole fits side by side (:mod:`houseditto.threads`)."""
 
     def __init__(self, points: np.ndarray):
@@ -43,7 +42,7 @@ class NearestTree:
         ``k`` > 1 goes to the SciPy tree: pykdtree may list equidistant neighbours (common in a voxel
         grid's cloud) in another order, and a neighbourhood's sums would change in the last bits."""
         if k != 1 or self._fast is None:  # also an empty cloud, or no pykdtree
-            return self.scipy.query(x, k=k, distance_upper_bound=distance_upper_bound)
+            return self._scipy_tree().query(x, k=k, distance_upper_bound=distance_upper_bound)
         x = np.asarray(x, dtype=np.float64)
         bound = None if np.isinf(distance_upper_bound) else float(distance_upper_bound)
         dist, idx = self._fast.query(np.ascontiguousarray(x.reshape(-1, 3)), distance_upper_bound=bound)
@@ -52,16 +51,13 @@ class NearestTree:
 
     def query_ball_point(self, x, r: float, **kwargs):
         """:meth:`scipy.spatial.cKDTree.query_ball_point` of the cloud."""
-        return self.scipy.query_ball_point(x, r, **kwargs)
+        return self._scipy_tree().query_ball_point(x, r, **kwargs)
 
     def query_pairs(self, r: float, **kwargs):
         """:meth:`scipy.spatial.cKDTree.query_pairs` of the cloud."""
-        return self.scipy.query_pairs(r, **kwargs)
+        return self._scipy_tree().query_pairs(r, **kwargs)
 
-    @property
-    def scipy(self):
-        """The cloud's :func:`scipy_tree`, built on first use: for a nearest index that picks a value
-        of its own (a label), where a tie must go as SciPy's search breaks it."""
+    def _scipy_tree(self):
         if self._scipy is None:
             self._scipy = scipy_tree(self.data)
         return self._scipy

@@ -61,7 +61,7 @@ def contact_component(xyz: np.ndarray, mask: np.ndarray, contact, link_m: float)
     if len(idx) == 0:
         return mask
     labels, tree = _components(xyz[idx], link_m)
-    seed = tree.scipy.query(contact)[1]  # its label picks the piece: ties as SciPy breaks them
+    seed = tree.query(contact)[1]
     out = np.zeros_like(mask)
     out[idx[labels == labels[seed]]] = True
     return out
