@@ -33,7 +33,10 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
+import houseditto.geometry as geometry
+from houseditto.geometry import scipy_tree
 from houseditto.io_utils import atomic_write_json
 from houseditto.pipeline.geometric import GeometryConfig
 
@@ -101,20 +104,15 @@ def plain_icp(s: dict, cfg: GeometryConfig):
                          np.zeros(len(a), bool), "plain icp", 1.0, fit.rmse_m, fit.inlier_ratio)
 
 
-SCIPY_TREES = {"SciPy's sliding-midpoint tree": "scipy_tree", "SciPy's default tree": "cKDTree"}
+SCIPY_TREES = {"SciPy's sliding-midpoint tree": scipy_tree, "SciPy's default tree": cKDTree}
 """The SciPy layouts tried in place of :func:`houseditto.geometry.nn_tree`: method name → builder."""
 
 
 @contextmanager
-def _nn_tree_from(builder: str):
-    """Within the block, :func:`houseditto.geometry.nn_tree` builds a SciPy tree (``builder``, a
-    :data:`SCIPY_TREES` value; the modules import ``nn_tree`` when called, so they all see the swap)."""
-    from scipy.spatial import cKDTree
-
-    import houseditto.geometry as geometry
-
-    shipped = geometry.nn_tree
-    geometry.nn_tree = geometry.scipy_tree if builder == "scipy_tree" else cKDTree
+def _nn_tree_from(builder):
+    """Within the block, :func:`houseditto.geometry.nn_tree` is ``builder`` (a :data:`SCIPY_TREES`
+    value; the modules import ``nn_tree`` when called, so they all see the swap)."""
+    shipped, geometry.nn_tree = geometry.nn_tree, builder
     try:
         yield
     finally:

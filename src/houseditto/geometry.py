@@ -94,7 +94,6 @@ def _pykdtree():
     and as it was after — torch's runtime, loaded later, still reads the caller's setting. None, with
     one warning, where it cannot load (a platform whose wheel wants an OpenMP library it lacks): the
     queries then go to SciPy's tree, with the same answers, only slower."""
-    import importlib
     import logging
     import os
 
@@ -102,7 +101,9 @@ def _pykdtree():
         before = os.environ.get("OMP_NUM_THREADS")
         os.environ["OMP_NUM_THREADS"] = "1"
         try:
-            return importlib.import_module("pykdtree.kdtree")
+            from pykdtree import kdtree
+
+            return kdtree
         except (ImportError, OSError) as e:
             logging.getLogger("houseditto").warning("pykdtree could not be loaded (%s): nearest neighbours "
                                                     "from SciPy's k-d tree instead (the same answers, slower)", e)
