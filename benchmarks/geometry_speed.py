@@ -36,6 +36,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 import houseditto.geometry as geometry
+from houseditto.eval.provenance import git_commit
 from houseditto.geometry import scipy_tree
 from houseditto.io_utils import atomic_write_json
 from houseditto.pipeline.geometric import GeometryConfig
@@ -221,8 +222,8 @@ def main(argv=None) -> int:
               f"{errors(t['revolute'])} | {recorded} |")
     for name in SCIPY_TREES:
         print(f"\n{name}: every estimate identical to the shipped one: {all(same[name])}")
-    atomic_write_json(args.out, {"interactions": len(samples), "noise": args.noise, "methods": table,
-                                 "cheaper": CHEAPER})
+    atomic_write_json(args.out, {"commit": git_commit(), "interactions": len(samples), "noise": args.noise,
+                                 "methods": table, "cheaper": CHEAPER})
     return 0
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from houseditto.eval.provenance import git_commit
 from houseditto.io_utils import atomic_write_json
 
 OBJECT_POINTS = (4_000, 8_000, 16_000, 32_000, 64_000)
@@ -234,7 +235,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     cfg = SystemConfig()
     estimator, affordance, verifier = load_estimator(cfg), load_affordance(cfg.affordance_weights), load_verifier(cfg)
-    result = {"points_per_object": points_per_object(cfg, estimator, args.repeats),
+    result = {"commit": git_commit(), "points_per_object": points_per_object(cfg, estimator, args.repeats),
               "interaction_cost": interaction_cost(cfg, estimator),
               "apartment_size": apartment_size(cfg, affordance, verifier),
               "points_per_scene": points_per_scene(cfg, affordance, verifier)}

@@ -419,3 +419,10 @@ def test_a_loop_answered_from_another_loops_tries_gives_what_trying_them_anew_gi
         assert all(np.array_equal(x, y) for pa, pb in zip(a["pulls"], b["pulls"]) for x, y in zip(pa, pb))
         for ea, eb in zip(a["estimates"], b["estimates"]):
             assert np.array_equal(ea["estimate"].axis, eb["estimate"].axis)
+
+
+def test_scenes_go_to_the_workers_largest_first_ties_in_list_order():
+    from houseditto.eval.benchmark import largest_first
+
+    assert largest_first([3, 7, 3, 9, 1]) == [3, 1, 0, 2, 4]
+    assert largest_first([]) == []

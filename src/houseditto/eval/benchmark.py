@@ -88,21 +88,22 @@ def _hotspots(scan, weights: str, cfg: BenchmarkConfig, verifiers: dict) -> tupl
     return {name: scene_hotspots(scan, scores, cfg.system, v) for name, v in verifiers.items()}, scores
 
 
-def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifier, fits=None,
+def _run_loop(sim, hotspots, scores, cfg: BenchmarkConfig, scan, q_scan, verifier, regions, fits=None,
               tries: SharedTries | None = None) -> tuple[dict, list]:
     """Ours' loop over ``hotspots`` (then the coverage tiles of the map ``scores``) with a fresh
     estimator, the tiles scored and the test-time re-ranking done by ``verifier`` (None: the map's
     order, no re-ranking): its counts, openings and part matches, and the recorded episodes (tried
-    hotspots that pulled). ``fits``: the scene's :class:`~houseditto.pipeline.geometric.FitMemo`, when
-    Table II will estimate these episodes again; ``tries``: the scene's tries shared by its loops
-    (None: every hotspot is tried)."""
+    hotspots that pulled). ``regions``: the scan's planar regions
+    (:func:`~houseditto.pipeline.system.scene_regions`, a function of the scan alone: computed once
+    for the scene's loops; 9 s of val apartment 0's scan). ``fits``: the scene's
+    :class:`~houseditto.pipeline.geometric.FitMemo`, when Table II will estimate these episodes again;
+    ``tries``: the scene's tries shared by its loops (None: every hotspot is tried)."""
     from houseditto.eval.scene_match import evaluate_scene as match_scene
     from houseditto.pipeline.loop import explore_hotspots
-    from houseditto.pipeline.system import load_estimator, scene_explore, scene_ranker, scene_regions, scene_tiles
+    from houseditto.pipeline.system import load_estimator, scene_explore, scene_ranker, scene_tiles
 
     robot = RecordingRobot(sim)
     ranker = scene_ranker(scan, cfg.system, verifier)
-    regions = scene_regions(scan, cfg.system)
     tiles = scene_tiles(scan, scores, cfg.system, verifier, ranker, regions)
     parts, log = explore_hotspots(robot, hotspots, robot.wrap(load_estimator(cfg.system, memo=fits)),
                                   scene_explore(scan, cfg.system), tiles=tiles, ranker=ranker, regions=regions,
@@ -155,7 +156,7 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
     from houseditto.assets.scene_spec import load_scene
     from houseditto.models.verifier import HotspotVerifier
     from houseditto.pipeline.smoothing import smooth_scan
-    from houseditto.pipeline.system import load_verifier
+    from houseditto.pipeline.system import load_verifier, scene_regions
     from houseditto.sim.camera import noise_model
     from houseditto.sim.robot import SimRobot
 
@@ -176,11 +177,13 @@ def evaluate_scene(scene_path, cfg: BenchmarkConfig) -> dict:
             lists |= baseline
         fits = FitMemo()  # ours' loop and Table II fit each exploration interaction's changed points alike
         tries = SharedTries() if sim.noise is None else None  # noisy looks differ: each loop tries anew
+        regions = scene_regions(scan, s)
         loops = {}
-        loops[OURS], episodes = _run_loop(sim, lists[OURS], scores, cfg, scan, q_scan, verifier, fits, tries)
+        loops[OURS], episodes = _run_loop(sim, lists[OURS], scores, cfg, scan, q_scan, verifier, regions, fits,
+                                          tries)
         precision = {k: hotspot_pulls(sim, v, s.explore, cfg.precision_top_n) for k, v in lists.items()}
         for name, v in ((ANNOTATION, None), (ANNOTATION_VERIFIED, baseline_verifier)) if cfg.baselines else ():
-            loops[name], _ = _run_loop(sim, lists[name], baseline_scores, cfg, scan, q_scan, v, tries=tries)
+            loops[name], _ = _run_loop(sim, lists[name], baseline_scores, cfg, scan, q_scan, v, regions, tries=tries)
         rows = _table2(episodes, joints, cfg, fits)
     return {"format_version": RESULT_FORMAT, "scene": scene.name,
             "parts": [{"name": j.name, "joint_type": j.joint_type, "category": j.category} for j in joints],
@@ -208,14 +211,24 @@ def _stored(f: Path) -> dict:
         return {}
 
 
+def largest_first(sizes: list[int]) -> list[int]:
+    """The order scenes of ``sizes`` objects are handed to the workers: most objects first (ties in
+    list order). A scene's evaluation grows with its objects (val: 4.2 minutes for 14 objects, 10.7
+    for 32), and workers take scenes in the order given, so a large scene last leaves the other
+    workers idle while it runs. The val split's recorded seconds, scheduled on two workers: 41.2
+    minutes in list order, 39.8 most objects first, 38.2 if both stayed busy."""
+    return sorted(range(len(sizes)), key=lambda k: -sizes[k])
+
+
 def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig = BenchmarkConfig(),
                   command: str = "", progress: bool = True, executor: ExecutorConfig | None = None,
                   source: str = "scene list") -> dict:
     """Evaluate every scene into ``out_dir/benchmark_scenes/NNN.json`` (resumable: a stored result of
     the same scene, format and :func:`~houseditto.eval.provenance.config_digest` is kept; ``executor``
-    chooses where scenes run), then rebuild ``benchmark.json`` and ``benchmark.md`` from the per-scene
-    files (:func:`~houseditto.eval.report.write_report`); returns the tables. ``source``: where the
-    scenes came from (recorded, e.g. ``"split val, scenes 0-11"``)."""
+    chooses where scenes run, the scenes with most objects first: :func:`largest_first`), then rebuild
+    ``benchmark.json`` and ``benchmark.md`` from the per-scene files
+    (:func:`~houseditto.eval.report.write_report`); returns the tables. ``source``: where the scenes
+    came from (recorded, e.g. ``"split val, scenes 0-11"``)."""
     from tqdm import tqdm
 
     from houseditto.assets.scene_spec import load_scene
@@ -231,12 +244,14 @@ def run_benchmark(scene_paths: list, out_dir: str | Path, cfg: BenchmarkConfig =
     if stale:
         raise HousedittoError(f"{folder}: {len(stale)} results of another config beyond this run's scenes "
                               f"(e.g. {stale[0]}); use a new --out folder or move them away")
-    todo = []
+    todo, sizes = [], []
     for i, path in enumerate(scene_paths):
-        done = _stored(folder / names[i])
-        if not (done.get("scene") == load_scene(path).name and done.get("config_digest") == digest
+        done, spec = _stored(folder / names[i]), load_scene(path)
+        if not (done.get("scene") == spec.name and done.get("config_digest") == digest
                 and done.get("format_version") == RESULT_FORMAT):
             todo.append((path, folder / names[i], cfg, prov))
+            sizes.append(len(spec.objects))
+    todo = [todo[k] for k in largest_first(sizes)]
     bar = tqdm(total=len(scene_paths), initial=len(scene_paths) - len(todo), desc="eval", unit="scene",
                disable=not progress)
     for _ in run_jobs(_evaluate_to, todo, executor):
