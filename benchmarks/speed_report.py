@@ -178,6 +178,23 @@ def scaling_lines(doc: dict) -> list[str]:
     return [*lines, ""]
 
 
+def side_by_side_lines(out: Path) -> list[str]:
+    """Every ``side_by_side_*`` folder of demo runs made one after the other: each run's code, seconds and tries."""
+    lines = []
+    for folder in sorted(out.glob("side_by_side_*")):
+        runs = []
+        for f in sorted(folder.glob("*_stages.json")):
+            doc = json.loads(f.read_text())
+            runs.append(f"{f.name.removesuffix('_stages.json')} {doc['rows'][0]['seconds']:.1f} s "
+                        f"({doc['stats']['hotspots_tried']} tries)")
+        if runs:
+            lines.append(f"- `{folder.name}`: " + ", ".join(runs) + ".")
+    if not lines:
+        return []
+    return ["Demo runs one after the other (code, then the run's number; the order of the files is not the "
+            "order of the runs):", "", *lines, ""]
+
+
 def report(out: Path, test: Path, val: Path) -> str:
     """The report's markdown (module docstring), from the records in ``out`` and the split folders."""
     stages, pointnet = _load(out / "stages.json"), _load(out / "pointnet.json")
@@ -189,6 +206,7 @@ def report(out: Path, test: Path, val: Path) -> str:
     lines += targets(out, test, stages, pointnet, evals)
     lines += ["## `houseditto run` on the demo apartment (`houseditto bench --threads 2`)", ""]
     lines += [(out / "stages.md").read_text().rstrip("\n") if stages else "No `stages.json`.", ""]
+    lines += side_by_side_lines(out)
     lines += ["## `houseditto eval`", ""]
     if evals:
         lines += [f"One scene, every stage timed (`python benchmarks/eval_speed.py --scene VAL_0 --out "
