@@ -85,7 +85,7 @@ def eval_floor(rows: list[dict]) -> dict:
     return {"renders": renders / total, "estimates": estimates / total, "rest": 1 - (renders + estimates) / total}
 
 
-def targets(out: Path, test: Path, stages, pointnet, evals) -> list[str]:
+def targets(test: Path, stages, pointnet, evals) -> list[str]:
     lines = ["## The issue's targets", "", "| target | measured | record | status |", "|---|---|---|---|"]
     if stages:
         run = stages["rows"][0]["seconds"]
@@ -111,17 +111,22 @@ def targets(out: Path, test: Path, stages, pointnet, evals) -> list[str]:
                      f"{' and '.join(map(str, POINTNET_POINTS))} points, inference / training | {shown} | "
                      f"`pointnet.json` ({(pointnet.get('commit') or '')[:7]}) | "
                      f"{_met(bool(rows) and worst >= POINTNET_RATIO)} |")
+    else:
+        lines.append("| PointNet++ against the straightforward one | no record | `pointnet.json` missing | — |")
     seconds = split_seconds(test)
     if seconds:
         wall = sum(seconds) / WORKERS / 60
         lines.append(f"| `houseditto eval --split test` ≤ {TEST_MINUTES:.0f} min on 2 cores | {sum(seconds) / 60:.1f} "
                      f"scene-minutes: ≥ {wall:.1f} min over {WORKERS} workers ({len(seconds)} scenes) | `{test}` | "
                      f"{_met(wall <= TEST_MINUTES)} |")
+    else:
+        lines.append(f"| `houseditto eval --split test` | no record | no per-scene files in `{test}` | — |")
     lines.append("")
     if evals and seconds:
         f = eval_floor(evals["rows"])
         rest = sum(seconds) * f["rest"] / WORKERS / 60
-        lines += [f"In one scene's evaluation (`eval/eval_stages.json`, {evals['scene']}) the renders take "
+        lines += [f"In one scene's evaluation (`eval/eval_stages.json`, {evals['scene']}, commit "
+                  f"{evals['commit'][:7]}) the renders take "
                   f"{100 * f['renders']:.0f}% and the estimates {100 * f['estimates']:.0f}%. Were both free, the "
                   f"rest ({100 * f['rest']:.0f}%: the scan, the maps and the verifier, fusion, the pulls, the "
                   f"loops' own work) would still take the test split about {rest:.1f} min over {WORKERS} workers.", ""]
@@ -203,7 +208,7 @@ def report(out: Path, test: Path, val: Path) -> str:
              "`python benchmarks/speed.py --out results/speed` times the demo and the PointNet++ comparison "
              "again first (`--all`: every record below). Wall clock on a shared 2-core machine whose speed "
              "drifts 15–40% between hours: ratios within one record compare, seconds across records do not.", ""]
-    lines += targets(out, test, stages, pointnet, evals)
+    lines += targets(test, stages, pointnet, evals)
     lines += ["## `houseditto run` on the demo apartment (`houseditto bench --threads 2`)", ""]
     lines += [(out / "stages.md").read_text().rstrip("\n") if stages else "No `stages.json`.", ""]
     lines += side_by_side_lines(out)

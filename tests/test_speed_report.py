@@ -57,4 +57,6 @@ def test_the_report_is_rebuilt_from_the_committed_records(tmp_path):
     for name in ("stages.json", "pointnet.json", "geometry.json"):
         (out / name).unlink()
     text = report.write(out, tmp_path / "none", tmp_path / "none")
-    assert "no record" in text and "No `geometry.json`." in text and "no per-scene records" in text
+    targets = text.split("## The issue's targets")[1].split("\n\n")[1].splitlines()[2:]
+    assert len(targets) == 3 and all("| no record |" in line for line in targets), targets
+    assert "No `geometry.json`." in text and "no per-scene records" in text
