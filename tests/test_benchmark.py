@@ -394,7 +394,7 @@ def test_a_loop_answered_from_another_loops_tries_gives_what_trying_them_anew_gi
     from houseditto.eval.benchmark import BenchmarkConfig, _run_loop
     from houseditto.eval.recording import SharedTries
     from houseditto.pipeline.affordance_map import predict_affordance
-    from houseditto.pipeline.system import SystemConfig, load_affordance, scene_hotspots
+    from houseditto.pipeline.system import SystemConfig, load_affordance, scene_hotspots, scene_regions
     from houseditto.sim.robot import SimRobot
 
     system = SystemConfig()
@@ -406,10 +406,11 @@ def test_a_loop_answered_from_another_loops_tries_gives_what_trying_them_anew_gi
         scan, q_scan = sim.scan(), sim.world.joint_positions()
         scores = predict_affordance(load_affordance(s.affordance_weights), scan, s.block)
         hotspots = scene_hotspots(scan, scores, s)[:3]
-        tries = SharedTries()
-        first, _ = _run_loop(sim, hotspots, scores, cfg, scan, q_scan, None, tries=tries)
-        answered, answered_episodes = _run_loop(sim, hotspots[::-1], scores, cfg, scan, q_scan, None, tries=tries)
-        anew, anew_episodes = _run_loop(sim, hotspots[::-1], scores, cfg, scan, q_scan, None)
+        tries, regions = SharedTries(), scene_regions(scan, s)
+        first, _ = _run_loop(sim, hotspots, scores, cfg, scan, q_scan, None, regions, tries=tries)
+        answered, answered_episodes = _run_loop(sim, hotspots[::-1], scores, cfg, scan, q_scan, None, regions,
+                                                tries=tries)
+        anew, anew_episodes = _run_loop(sim, hotspots[::-1], scores, cfg, scan, q_scan, None, regions)
     assert first["match"]["found"] and tries.asked == first["tried"] + answered["tried"]
     assert tries.answered >= 2  # the second loop's tries of hotspots the first one tried
     assert answered == anew
