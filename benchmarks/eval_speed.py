@@ -47,9 +47,14 @@ def profile_scene(scene, cfg) -> tuple[list[dict], dict]:
     return timer.rows(), result
 
 
+def split_seconds(records: Path) -> list[float]:
+    """The evaluation seconds every per-scene file in ``records`` recorded."""
+    return [json.loads(f.read_text())["seconds"] for f in sorted(records.glob("*.json"))]
+
+
 def split_cost(records: Path, workers: int) -> dict:
     """The recorded seconds of every per-scene file in ``records``: count, sum, and sum / ``workers``."""
-    seconds = [json.loads(f.read_text())["seconds"] for f in sorted(records.glob("*.json"))]
+    seconds = split_seconds(records)
     total = sum(seconds)
     return {"scenes": len(seconds), "sum_s": total, "workers": workers, "wall_s_if_balanced": total / workers}
 

@@ -26,6 +26,10 @@ import sys
 from pathlib import Path
 
 from houseditto.io_utils import atomic_write_text
+from houseditto.speed import markdown
+
+sys.path.insert(0, str(Path(__file__).parent))
+from eval_speed import split_seconds
 
 DEMO_SECONDS = 60.0
 """The issue's target for ``houseditto run`` on the demo apartment (s, 2 cores)."""
@@ -68,11 +72,6 @@ def interaction_cost(stages: dict) -> dict | None:
     total = est["ms_per_call"] / 1000 + 2 * obs["ms_per_call"] / 1000 + pull_s
     return {"seconds": total, "estimate_s": est["ms_per_call"] / 1000, "observations_s": 2 * obs["ms_per_call"] / 1000,
             "renders_and_physics_s": renders_s + pull_s, "ratio": total / (renders_s + pull_s)}
-
-
-def split_seconds(records: Path) -> list[float]:
-    """The evaluation seconds of every per-scene file in ``records``."""
-    return [json.loads(f.read_text())["seconds"] for f in sorted(records.glob("*.json"))]
 
 
 def eval_floor(rows: list[dict]) -> dict:
@@ -210,13 +209,13 @@ def report(out: Path, test: Path, val: Path) -> str:
              "drifts 15–40% between hours: ratios within one record compare, seconds across records do not.", ""]
     lines += targets(test, stages, pointnet, evals)
     lines += ["## `houseditto run` on the demo apartment (`houseditto bench --threads 2`)", ""]
-    lines += [(out / "stages.md").read_text().rstrip("\n") if stages else "No `stages.json`.", ""]
+    lines += [markdown(stages["rows"], stages["title"]).rstrip("\n") if stages else "No `stages.json`.", ""]
     lines += side_by_side_lines(out)
     lines += ["## `houseditto eval`", ""]
     if evals:
         lines += [f"One scene, every stage timed (`python benchmarks/eval_speed.py --scene VAL_0 --out "
                   f"results/speed/eval`, commit {evals['commit'][:7]}):", "",
-                  (out / "eval" / "eval_stages.md").read_text().rstrip("\n").split("\n\nThe split in")[0], ""]
+                  markdown(evals["rows"], evals["title"]).rstrip("\n"), ""]
     lines += ["Whole splits, every baseline (`houseditto eval --split S --out results/S --workers 2`):", ""]
     lines += split_lines("sealed test split", test) + split_lines("val split", val) + [""]
     lines += ["## PointNet++: ours against the straightforward implementation (`benchmarks/pointnet_speed.py`)", ""]
