@@ -13,7 +13,9 @@ is reported missing.
 
 *One observed interaction* is what a try or a refinement round costs when it moves a part: two
 observations, the pull and the estimate, each at its mean per call in the demo's stage table; its
-*renders and physics* are the two observations' renders and the pull. A split's *wall time over W
+*renders and physics* are the two observations' renders and the pull. Where views are rendered side
+by side (``renders side by side``: this process's renders and the helpers' at once), a render's
+time is that row's wall time: the renders nested under it are this process's share. A split's *wall time over W
 workers* is its scenes' evaluation seconds over W — the wall time of ``houseditto eval --workers W``
 when every worker stays busy (a lower bound: the last scene can leave a worker idle).
 """
@@ -59,15 +61,23 @@ def _met(ok: bool) -> str:
     return "met" if ok else "**not met**"
 
 
+def _render_seconds(rows: list[dict], under: str = "") -> float:
+    """Wall seconds of the renders in ``rows`` whose stage starts with ``under``: every ``renders side
+    by side`` row and every ``renders`` row not nested in one (those are its own share)."""
+    return sum(r["seconds"] for r in rows if r["stage"].startswith(under)
+               and (r["stage"].endswith(" / renders side by side")
+                    or (r["stage"].endswith(" / renders") and " / renders side by side / " not in r["stage"])))
+
+
 def interaction_cost(stages: dict) -> dict | None:
     """One observed interaction of the demo's stage table (module docstring): its seconds, the renders
     and physics in it, and their ratio."""
     rows = stages["rows"]
     est, obs = _row(rows, "run / interaction / estimate"), _row(rows, "run / interaction / observe")
-    ren, pull = _row(rows, "run / interaction / observe / renders"), _row(rows, "run / interaction / pull physics")
-    if not (est and obs and ren and pull):
+    pull = _row(rows, "run / interaction / pull physics")
+    if not (est and obs and pull and _render_seconds(rows, "run / interaction / observe / ")):
         return None
-    renders_s = 2 * ren["seconds"] / obs["calls"]  # the renders of two observations
+    renders_s = 2 * _render_seconds(rows, "run / interaction / observe / ") / obs["calls"]  # two observations'
     pull_s = pull["ms_per_call"] / 1000
     total = est["ms_per_call"] / 1000 + 2 * obs["ms_per_call"] / 1000 + pull_s
     return {"seconds": total, "estimate_s": est["ms_per_call"] / 1000, "observations_s": 2 * obs["ms_per_call"] / 1000,
@@ -78,7 +88,7 @@ def eval_floor(rows: list[dict]) -> dict:
     """Of one scene's evaluation (``eval_stages.json`` rows): the shares of the renders and of the
     estimates (every ``estimate`` row and Table II's classical ``fit``), and what is left without both."""
     total = rows[0]["seconds"]
-    renders = sum(r["seconds"] for r in rows if r["stage"].endswith(" / renders"))
+    renders = _render_seconds(rows)
     estimates = sum(r["seconds"] for r in rows if r["stage"].endswith(" / estimate")
                     or r["stage"].endswith("table II / fit"))
     return {"renders": renders / total, "estimates": estimates / total, "rest": 1 - (renders + estimates) / total}

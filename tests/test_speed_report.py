@@ -29,6 +29,20 @@ def test_one_observed_interaction_is_two_observations_a_pull_and_an_estimate():
     assert report.interaction_cost({"rows": rows[:3]}) is None  # no observations timed: nothing to say
 
 
+def test_views_rendered_side_by_side_count_at_their_wall_time_not_this_process_share():
+    """The same interaction with its renders side by side: 20 batches of 0.05 s wall, this process's
+    own renders 0.04 s of each; the renders of two observations are 2 × 0.05 s."""
+    report = load_benchmark("speed_report")
+    rows = [_row("run", 20.0, 1), _row("run / interaction", 15.0, 1),
+            _row("run / interaction / estimate", 4.0, 10), _row("run / interaction / observe", 2.0, 20),
+            _row("run / interaction / observe / renders side by side", 1.0, 20),
+            _row("run / interaction / observe / renders side by side / renders", 0.8, 20),
+            _row("run / interaction / pull physics", 0.2, 20), _row("run / scan / renders", 0.5, 10)]
+    one = report.interaction_cost({"rows": rows})
+    assert abs(one["renders_and_physics_s"] - 0.11) < 1e-12 and abs(one["seconds"] - 0.61) < 1e-12
+    assert abs(report.eval_floor(rows)["renders"] - 1.5 / 20.0) < 1e-12  # the scan's alone, and the batches
+
+
 def test_the_evaluation_floor_leaves_out_every_render_and_estimate_once():
     report = load_benchmark("speed_report")
     rows = [_row("evaluate scene", 100.0, 1), _row("evaluate scene / loop", 80.0, 3),

@@ -53,6 +53,7 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     from houseditto.pipeline.smoothing import smooth_scan
     from houseditto.sim.camera import noise_model
     from houseditto.sim.robot import SimRobot
+    from houseditto.threads import compute_threads
     from houseditto.viz.scene_views import write_affordance_viewer
 
     out = Path(out_dir)
@@ -65,7 +66,8 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     estimator = load_estimator(cfg)
     timings = {}
     t0 = time.perf_counter()
-    with SimRobot(scene, cfg.scan, cfg.observe, noise=noise_model(cfg.noise), seed=cfg.seed) as robot:
+    with SimRobot(scene, cfg.scan, cfg.observe, noise=noise_model(cfg.noise), seed=cfg.seed,
+                  render_helpers=compute_threads() if compute_threads() > 1 else 0) as robot:
         _stage(progress, f"scanning {scene.name}")
         scan = smooth_scan(robot.scan(progress), cfg.smooth, cfg.scan)
         timings["scan_s"] = time.perf_counter() - t0

@@ -21,6 +21,7 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("run", "houseditto.app:run_scene"),
     ("scene build", "houseditto.sim.world:PyBulletWorld.__init__"),
     ("scan", "houseditto.sim.robot:SimRobot.scan"),
+    ("renders side by side", "houseditto.sim.side_render:SideRenderer.render"),
     ("renders", "houseditto.sim.camera:render"),
     ("back-projection", "houseditto.sim.camera:backproject"),
     ("fusion", "houseditto.sim.camera:fuse"),

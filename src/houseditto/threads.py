@@ -12,7 +12,9 @@ every worker process (:func:`~houseditto.workers.worker_pool`) and every command
 A process that has the machine to itself (``houseditto run``) may use more threads where the pieces
 are large (:func:`limit_threads` with ``threads`` > 1): torch's kernels, and the geometric stage's
 candidate fits (:func:`compute_threads`), which run side by side — their k-d tree queries and array
-operations release the GIL — and give the same answers as one after the other. OpenBLAS stays on one.
+operations release the GIL — and give the same answers as one after the other; its robot renders a
+look's views in as many helper processes beside it (:mod:`houseditto.sim.side_render`: PyBullet holds
+the GIL while it renders), with the same pixels. OpenBLAS stays on one.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 A ``spawn`` worker of :class:`concurrent.futures.ProcessPoolExecutor` outlives its parent when the
 parent is killed (``SIGKILL``, an out-of-memory kill, a closed terminal): it finishes its job and
 goes on writing results nobody reads — into files a restarted job is writing too. Every pool of the
-package (:func:`worker_pool`) starts its workers with :func:`_start_worker`: single-threaded
+package (:func:`worker_pool`) starts its workers with :func:`start_worker`: single-threaded
 (:func:`~houseditto.threads.limit_threads`: the workers share the cores), with a watcher thread that
 ends the worker within ``PARENT_POLL_S`` of the parent's death.
 """
@@ -24,11 +24,11 @@ def worker_pool(workers: int):
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
 
-    return ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_start_worker,
+    return ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=start_worker,
                                initargs=(os.getpid(),))
 
 
-def _start_worker(parent_pid: int) -> None:
+def start_worker(parent_pid: int) -> None:
     """Worker initializer: one thread per numerical library, and a daemon thread that ends this
     process once ``parent_pid`` is gone (the worker is then re-parented, so its parent id changes)."""
     from houseditto.threads import limit_threads

@@ -100,9 +100,9 @@ def _run(s, common) -> None:
     s.add_argument("--interactions", default=None, help="folder with interactions.json (with --scan)")
     s.add_argument("--up", choices=["z", "y"], default="z", help="the scan's up axis (with --scan)")
     s.add_argument("--threads", type=_threads, default=None,
-                   help="threads for torch and for the geometric stage's candidate fits, which then run side by "
-                        "side with the same results (default: the cores this process may use; 1 when other "
-                        "jobs share the machine)")
+                   help="threads for torch and for the geometric stage's candidate fits, and (above 1) as many "
+                        "processes rendering views beside this one: each runs side by side with the same results "
+                        "(default: the cores this process may use; 1 when other jobs share the machine)")
     s.add_argument("--level", action="store_true",
                    help="with --scan: fix millimetre units and level the floor to z = 0 first; input_frame.json "
                         "gives the transform and the joints back in the scan's own frame")
@@ -235,7 +235,8 @@ def _bench(s, common) -> None:
     s.add_argument("--out", default="results/speed", help="writes OUT/stages.md and OUT/stages.json "
                    "(default results/speed)")
     s.add_argument("--threads", type=_threads, default=1,
-                   help="threads for torch and the geometric stage (default 1, as benchmark workers run)")
+                   help="threads for torch and the geometric stage, and (above 1) render helper processes "
+                        "(default 1, as benchmark workers run)")
 
 
 def _view(s, common) -> None:

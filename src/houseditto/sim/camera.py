@@ -126,14 +126,29 @@ def backproject(cam: Camera, depth: np.ndarray, pb, mask=None) -> np.ndarray:
     return h[:, :3] / h[:, 3:4]
 
 
+def views_side_by_side(world) -> int:
+    """How many views :func:`render_views` renders at once for ``world``: 1 without a side renderer."""
+    return 1 if world.side_renderer is None else world.side_renderer.side_by_side
+
+
+def render_views(world, cams: list[Camera]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`render` of each of ``cams``, in order: side by side in other processes when ``world`` has a
+    :class:`~houseditto.sim.side_render.SideRenderer` (``world.side_renderer``), with the same images."""
+    renderer = world.side_renderer
+    if renderer is None:
+        return [render(world, cam) for cam in cams]
+    return renderer.render(world, cams)
+
+
 def capture(world, cam: Camera, noise: SensorNoise | None = None,
-            rng: np.random.Generator | None = None, frames: int = 1) -> PointCloud:
+            rng: np.random.Generator | None = None, frames: int = 1, image=None) -> PointCloud:
     """One view as a world-frame cloud with per-point truth (object, movable part).
 
     ``frames``: depth frames the camera, at rest, averages per pixel (a temporal filter): the sensor
     model's independent depth noise shrinks by √frames, a pixel is missing only when every frame
-    missed it, and the pose error (one per view) stays."""
-    rgb, depth, seg = render(world, cam)
+    missed it, and the pose error (one per view) stays. ``image``: the view's :func:`render`, when
+    already made (else it is rendered now)."""
+    rgb, depth, seg = render(world, cam) if image is None else image
     hit = (seg >= 0) & (depth < 0.9999)
     if noise is not None:
         rng = rng or np.random.default_rng(0)
@@ -142,11 +157,21 @@ def capture(world, cam: Camera, noise: SensorNoise | None = None,
     if noise is not None and len(xyz):
         averaged = replace(noise, depth_sigma_m=noise.depth_sigma_m / np.sqrt(frames))
         xyz = _apply_noise(xyz, cam, averaged, rng)
-    codes, inverse = np.unique(seg[hit].astype(np.int64), return_inverse=True)
-    body, link = codes & ((1 << 24) - 1), (codes >> 24) - 1
-    obj = np.array([world.body_to_object.get(int(b), -1) for b in body], dtype=np.int32)[inverse]
-    part = np.array([world.part_of(int(b), int(lk)) for b, lk in zip(body, link)], dtype=np.int32)[inverse]
+    obj, part = world.labels(seg[hit])
     return PointCloud(xyz, rgb[hit].astype(np.float32) / 255.0, PointTruth(obj, part, world.joints))
+
+
+def capture_views(world, cams: list[Camera], noise: SensorNoise | None = None,
+                  rng: np.random.Generator | None = None, frames: int = 1) -> list[PointCloud]:
+    """:func:`capture` of each of ``cams``, in order (the sensor model's draws too), the views rendered
+    by :func:`render_views` a batch at a time (as many as the world's renderer renders side by side)."""
+    batch = views_side_by_side(world)
+    clouds = []
+    for i in range(0, len(cams), batch):
+        views = cams[i:i + batch]
+        clouds += [capture(world, cam, noise, rng, frames, image)
+                   for cam, image in zip(views, render_views(world, views))]
+    return clouds
 
 
 def _apply_noise(xyz, cam: Camera, noise: SensorNoise, rng) -> np.ndarray:

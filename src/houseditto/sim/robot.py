@@ -50,13 +50,19 @@ def _base_positions(world) -> np.ndarray:
 
 
 class SimRobot:
-    """A robot in a simulated scene (context manager; owns the PyBullet world)."""
+    """A robot in a simulated scene (context manager; owns the PyBullet world). ``render_helpers``:
+    processes that render its looks' views side by side with this one
+    (:class:`~houseditto.sim.side_render.SideRenderer`; 0: every view here, one after the other)."""
 
     def __init__(self, scene, scan: ScanConfig, observe: ObserveConfig, pull: PullConfig | None = None,
-                 noise: SensorNoise | None = None, seed: int = 0, faults: FaultConfig = FaultConfig()):
+                 noise: SensorNoise | None = None, seed: int = 0, faults: FaultConfig = FaultConfig(),
+                 render_helpers: int = 0):
+        from houseditto.sim.side_render import SideRenderer
         from houseditto.sim.world import PyBulletWorld
 
         self.world = PyBulletWorld(scene)
+        if render_helpers > 0:  # the same clouds, sooner where cores are idle (houseditto.sim.side_render)
+            self.world.side_renderer = SideRenderer(scene, render_helpers)
         self.scan_cfg, self.observe_cfg, self.noise = scan, observe, noise
         self.gripper = FloatingBallGripper(self.world, pull or PullConfig())
         self._rng = np.random.default_rng(seed)
@@ -119,6 +125,8 @@ class SimRobot:
         self.world.reload()
 
     def close(self) -> None:
+        if self.world.side_renderer is not None:
+            self.world.side_renderer.close()
         self.world.close()
 
     def __enter__(self) -> SimRobot:

@@ -23,7 +23,16 @@ import numpy as np
 
 from houseditto.conventions import VOXEL_SIZE_M, unit
 from houseditto.geometry import nn_tree, roughness
-from houseditto.sim.camera import Camera, SensorNoise, capture, concatenate, fuse, voxel_downsample, voxel_firsts
+from houseditto.sim.camera import (
+    Camera,
+    SensorNoise,
+    capture_views,
+    concatenate,
+    fuse,
+    views_side_by_side,
+    voxel_downsample,
+    voxel_firsts,
+)
 from houseditto.types import ObjectObservation, PointCloud, ScenePointCloud
 
 
@@ -199,20 +208,16 @@ def _grid_1d(a: float, b: float, stride: float) -> np.ndarray:
 def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None = None, seed: int = 0,
                progress: bool = False) -> ScenePointCloud:
     """Render every viewpoint and fuse into one voxel-downsampled world-frame cloud."""
-    from tqdm import tqdm
-
     rng = np.random.default_rng(seed)
     cams = scan_viewpoints(world, cfg)
-    views = [capture(world, c, noise, rng, cfg.frames)
-             for c in tqdm(cams, desc="scan", unit="view", disable=not progress)]
+    views = _capture_progress(world, cams, noise, rng, cfg.frames, "scan", progress)
     renders = len(cams)
     if not world.scene.meta.get("rooms"):
         survey = fuse(views, cfg.voxel_m)
         rough = roughness(survey.xyz, cfg.roughness_neighbours, cfg.roughness_samples) > cfg.close_roughness_m
         close = close_viewpoints(survey.xyz, cfg) if rough else []
         if close:
-            views += [capture(world, c, noise, rng, cfg.frames)
-                      for c in tqdm(close, desc="scan (close)", unit="view", disable=not progress)]
+            views += _capture_progress(world, close, noise, rng, cfg.frames, "scan (close)", progress)
             cams, renders = cams + close, renders + len(close)
             views = [fuse_nearest_first(views, [c.eye for c in cams], cfg)]
     fused = fuse(views, cfg.voxel_m)
@@ -220,6 +225,19 @@ def scan_scene(world, cfg: ScanConfig = ScanConfig(), noise: SensorNoise | None 
             "resolution": [cfg.width, cfg.height], "noise": None if noise is None else vars(noise),
             "scene": world.scene.name}
     return ScenePointCloud(fused.xyz, fused.rgb, fused.truth, meta)
+
+
+def _capture_progress(world, cams: list[Camera], noise, rng, frames: int, desc: str, progress: bool) -> list:
+    """:func:`~houseditto.sim.camera.capture_views` of ``cams``, a progress bar ``desc`` counting the views."""
+    from tqdm import tqdm
+
+    batch = views_side_by_side(world)
+    views = []
+    with tqdm(total=len(cams), desc=desc, unit="view", disable=not progress) as bar:
+        for i in range(0, len(cams), batch):
+            views += capture_views(world, cams[i:i + batch], noise, rng, frames)
+            bar.update(len(cams[i:i + batch]))
+    return views
 
 
 def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> PointCloud:
@@ -293,7 +311,7 @@ def observe_object(world, centre, normal, cfg: ObserveConfig = ObserveConfig(),
     """Fused, cropped partial cloud around a hotspot (world frame)."""
     rng = np.random.default_rng(seed)
     cams = observation_cameras(centre, normal, cfg)
-    fused = fuse([capture(world, c, noise, rng, cfg.frames) for c in cams], cfg.voxel_m)
+    fused = fuse(capture_views(world, cams, noise, rng, cfg.frames), cfg.voxel_m)
     keep = np.all(np.abs(fused.xyz - np.asarray(centre, dtype=np.float32)) <= cfg.crop_m, axis=1)
     cloud = fused.subset(np.nonzero(keep)[0])
     cloud.meta = {"crop_half_extent_m": cfg.crop_m, "voxel_m": cfg.voxel_m}

@@ -49,6 +49,10 @@ class PyBulletWorld:
 
         self.pb = pb
         self.scene = scene
+        self.side_renderer = None
+        """A :class:`~houseditto.sim.side_render.SideRenderer` of this scene that renders batches of
+        views side by side in other processes (:func:`~houseditto.sim.camera.render_views`; the same
+        images), owned by whoever set it; None: every view is rendered here."""
         self._load()
 
     def _load(self) -> None:
@@ -78,6 +82,7 @@ class PyBulletWorld:
         margin = scene.meta.get(FLOOR_SLAB_MARGIN_KEY)
         if margin is not None:
             self._add_floor_slab(margin)
+        self._label_tables()
 
     # --- loading ----------------------------------------------------------------------------------
     def _add_floor_slab(self, margin) -> None:
@@ -140,7 +145,32 @@ class PyBulletWorld:
             category=obj.category, joint_type=jtype, axis=axis, pivot=pivot, lower=lower - state,
             upper=upper - state, child_link=info[12].decode(), link_index=j, part_centre=centre)
 
+    def _label_tables(self) -> None:
+        """Look-up tables of :meth:`labels`: the object of each body id, the part of each (body id, link + 1)."""
+        top = max(self.bodies, default=-1) + 1
+        links = max((j for _, j in self._link_part), default=-1) + 2
+        self._object_of_body = np.full(top, -1, dtype=np.int32)
+        for body, index in self.body_to_object.items():
+            self._object_of_body[body] = index
+        self._part_of_link = np.full((top, links), -1, dtype=np.int32)
+        for (body, link), part in self._link_part.items():
+            self._part_of_link[body, link + 1] = part
+
     # --- queries ----------------------------------------------------------------------------------
+    def labels(self, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(object index, part index) (int32, each shaped as ``codes``) of segmentation codes ≥ 0
+        (``body | (link + 1) << 24``, PyBullet's ``ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX``):
+        ``body_to_object`` and :meth:`part_of` of each, -1 where none."""
+        codes = np.asarray(codes, dtype=np.int64)
+        body, link = codes & ((1 << 24) - 1), (codes >> 24) - 1
+        top, links = self._part_of_link.shape
+        if len(codes) and (body.max() >= top or link.max() + 1 >= links):  # a body or link the tables lack
+            obj = np.array([self.body_to_object.get(int(b), -1) for b in body.ravel()], dtype=np.int32)
+            part = np.array([self.part_of(int(b), int(k)) for b, k in zip(body.ravel(), link.ravel())],
+                            dtype=np.int32)
+            return obj.reshape(codes.shape), part.reshape(codes.shape)
+        return self._object_of_body[body], self._part_of_link[body, link + 1]
+
     def part_of(self, body: int, link: int) -> int:
         """Index into :attr:`joints` of the movable part a (body, link) belongs to, -1 when static."""
         if link < 0:
