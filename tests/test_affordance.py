@@ -65,6 +65,8 @@ def test_predict_affordance_scores_every_point():
     cloud = PointCloud(rng.uniform([0, 0, 0], [3, 2, 2], (4000, 3)), rng.uniform(0, 1, (4000, 3)))
     p = predict_affordance(model, cloud, BlockConfig(n_points=256))
     assert p.shape == (4000,) and np.all((p > 0) & (p < 1))
+    for batch in (1, 3, 16):  # the batch size changes the time only: every score to the bit
+        np.testing.assert_array_equal(predict_affordance(model, cloud, BlockConfig(n_points=256, batch_size=batch)), p)
 
 
 def test_shipped_weights_refuse_a_checksum_mismatch(tmp_path):

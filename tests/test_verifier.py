@@ -62,6 +62,25 @@ def test_verifier_inputs_fixed_size_and_normal_z():
     assert np.allclose(nz, [0.0, 0.8])
 
 
+def test_verifier_features_do_not_depend_on_the_batch_size():
+    from dataclasses import replace
+
+    from houseditto.models.verifier import HotspotVerifier
+    from houseditto.pipeline.verifier import VerifyConfig, verifier_features
+
+    model = HotspotVerifier.from_checkpoint(packaged("verifier.pt"))
+    xyz, rgb = _wall_with_step()
+    rng = np.random.default_rng(2)
+    hs = [Hotspot(np.array([0.0, y, z]), np.array([1.0, 0.0, 0.0]), 0.5, i)
+          for i, (y, z) in enumerate(rng.uniform([-0.8, 0.3], [0.8, 1.9], (11, 2)))]
+    windows = ScanWindows(xyz, rgb, np.array([[2.0, 0, 1.5]]), CropConfig().for_model(model))
+    probs, feats = verifier_features(model, windows, hs)
+    for batch in (1, 4, 32):  # the batch size changes the time only: every feature to the bit
+        p, f = verifier_features(model, windows, hs, replace(VerifyConfig(), batch_size=batch))
+        np.testing.assert_array_equal(f, feats)
+        np.testing.assert_array_equal(p, probs)
+
+
 def test_verifier_forward_shapes_and_gradients():
     import torch
 

@@ -30,8 +30,11 @@ class BlockConfig:
     """Points drawn per block; ``None``: the model's training count."""
     stride_m: float = 1.0
     """Largest spacing of block centres in x and y (m); blocks overlap where it is below ``block_m``."""
-    batch_size: int = 8
-    """Blocks per network call."""
+    batch_size: int = 4
+    """Blocks per network call. Every block's scores are the same at any batch size (tested); at 4 the
+    shipped network (2,048 points a block) took 39-41 ms a block against 49-52 ms at 8 on one thread
+    of the 2-core machine, 27-30 against 39-40 ms on two (2026-12-25): its grouped features stay in
+    cache."""
     min_points: int = 64
     """Blocks with fewer voxel points are skipped."""
     neighbours: int = 3

@@ -65,8 +65,10 @@ class VerifyConfig:
     """Kept are the candidates the verifier scores at least this, best first, at most the NMS's ``max_hotspots``."""
     crop: CropConfig = field(default_factory=CropConfig)
     """The window each candidate is seen through."""
-    batch_size: int = 32
-    """Windows per network call."""
+    batch_size: int = 8
+    """Windows per network call. A window's features are the same at any batch size (tested); at 8
+    the shipped verifier (1,024 points a window) took 7.1-7.7 ms a window against 9.2-9.9 ms at 32 on
+    one thread of the 2-core machine, 4.0-4.7 against 5.3-6.6 ms on two (2026-12-25)."""
     seed: int = 0
     """Seed of the point sampling within the windows."""
 
