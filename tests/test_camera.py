@@ -143,3 +143,22 @@ def test_a_calibration_pose_error_repeats_at_the_same_viewpoint_and_jitter_does_
     shift_here = np.mean(first.xyz - exact.xyz, axis=0)
     shift_there = np.mean(other.xyz - elsewhere.xyz, axis=0)
     assert np.linalg.norm(shift_here - shift_there) > 1e-3
+
+
+def test_segmentation_labels_by_table_are_the_worlds_own_lookups(object_scene_factory):
+    """Every code of a render, and codes of a body and a link the world does not hold, get the object
+    and part ``body_to_object`` and ``part_of`` give them."""
+    from houseditto.sim.camera import render
+
+    with PyBulletWorld(load_scene(object_scene_factory("base_cabinet", 2))) as world:
+        seg = render(world, Camera((1.5, 1.0, 1.2), (0, 0, 0.4), 160, 120, 60.0))[2]
+        body = world.bodies[0]
+        codes = np.concatenate([np.unique(seg[seg >= 0]), [body + (40 << 24), 77]]).astype(np.int64)
+        assert len(codes) > 4
+        obj, part = world.labels(codes)
+        want_obj = [world.body_to_object.get(int(c) & 0xFFFFFF, -1) for c in codes]
+        want_part = [world.part_of(int(c) & 0xFFFFFF, (int(c) >> 24) - 1) for c in codes]
+        np.testing.assert_array_equal(obj, want_obj)
+        np.testing.assert_array_equal(part, want_part)
+        assert set(part[:-2]) >= {-1, 0} and obj[-1] == -1 and part[-2] == -1  # static, a part, none
+        np.testing.assert_array_equal(world.labels(codes[:-2])[1], part[:-2])  # the tables alone

@@ -162,15 +162,18 @@ def capture(world, cam: Camera, noise: SensorNoise | None = None,
 
 
 def capture_views(world, cams: list[Camera], noise: SensorNoise | None = None,
-                  rng: np.random.Generator | None = None, frames: int = 1) -> list[PointCloud]:
+                  rng: np.random.Generator | None = None, frames: int = 1, bar=None) -> list[PointCloud]:
     """:func:`capture` of each of ``cams``, in order (the sensor model's draws too), the views rendered
-    by :func:`render_views` a batch at a time (as many as the world's renderer renders side by side)."""
+    by :func:`render_views` a batch at a time (as many as the world's renderer renders side by side);
+    ``bar``: a progress bar (``tqdm``) advanced by each batch's views."""
     batch = views_side_by_side(world)
     clouds = []
     for i in range(0, len(cams), batch):
         views = cams[i:i + batch]
         clouds += [capture(world, cam, noise, rng, frames, image)
                    for cam, image in zip(views, render_views(world, views))]
+        if bar is not None:
+            bar.update(len(views))
     return clouds
 
 

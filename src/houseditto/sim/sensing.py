@@ -29,7 +29,6 @@ from houseditto.sim.camera import (
     capture_views,
     concatenate,
     fuse,
-    views_side_by_side,
     voxel_downsample,
     voxel_firsts,
 )
@@ -231,13 +230,8 @@ def _capture_progress(world, cams: list[Camera], noise, rng, frames: int, desc: 
     """:func:`~houseditto.sim.camera.capture_views` of ``cams``, a progress bar ``desc`` counting the views."""
     from tqdm import tqdm
 
-    batch = views_side_by_side(world)
-    views = []
     with tqdm(total=len(cams), desc=desc, unit="view", disable=not progress) as bar:
-        for i in range(0, len(cams), batch):
-            views += capture_views(world, cams[i:i + batch], noise, rng, frames)
-            bar.update(len(cams[i:i + batch]))
-    return views
+        return capture_views(world, cams, noise, rng, frames, bar)
 
 
 def fuse_nearest_first(views: list[PointCloud], eyes: list, cfg: ScanConfig) -> PointCloud:

@@ -165,10 +165,11 @@ class PyBulletWorld:
         body, link = codes & ((1 << 24) - 1), (codes >> 24) - 1
         top, links = self._part_of_link.shape
         if len(codes) and (body.max() >= top or link.max() + 1 >= links):  # a body or link the tables lack
-            obj = np.array([self.body_to_object.get(int(b), -1) for b in body.ravel()], dtype=np.int32)
-            part = np.array([self.part_of(int(b), int(k)) for b, k in zip(body.ravel(), link.ravel())],
-                            dtype=np.int32)
-            return obj.reshape(codes.shape), part.reshape(codes.shape)
+            kinds, inverse = np.unique(codes, return_inverse=True)
+            kb, kl = kinds & ((1 << 24) - 1), (kinds >> 24) - 1
+            obj = np.array([self.body_to_object.get(int(b), -1) for b in kb], dtype=np.int32)
+            part = np.array([self.part_of(int(b), int(k)) for b, k in zip(kb, kl)], dtype=np.int32)
+            return obj[inverse].reshape(codes.shape), part[inverse].reshape(codes.shape)
         return self._object_of_body[body], self._part_of_link[body, link + 1]
 
     def part_of(self, body: int, link: int) -> int:
