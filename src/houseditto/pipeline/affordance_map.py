@@ -31,10 +31,10 @@ class BlockConfig:
     stride_m: float = 1.0
     """Largest spacing of block centres in x and y (m); blocks overlap where it is below ``block_m``."""
     batch_size: int = 4
-    """Blocks per network call. Every block's scores are the same at any batch size (tested); at 4 the
-    shipped network (2,048 points a block) took 39-41 ms a block against 49-52 ms at 8 on one thread
-    of the 2-core machine, 27-30 against 39-40 ms on two (2026-12-25): its grouped features stay in
-    cache."""
+    """Blocks per network call. Every block's scores are the same at any batch size (tested); on the
+    demo apartment's scan (140k points, the shipped network) the map took 0.84-0.90 s at 4 against
+    1.06-1.19 s at 8 on two threads of the 2-core machine, 1.23-1.53 against 1.41-1.50 s on one
+    (interleaved in one process, 2026-12-25)."""
     min_points: int = 64
     """Blocks with fewer voxel points are skipped."""
     neighbours: int = 3

@@ -66,9 +66,10 @@ class VerifyConfig:
     crop: CropConfig = field(default_factory=CropConfig)
     """The window each candidate is seen through."""
     batch_size: int = 8
-    """Windows per network call. A window's features are the same at any batch size (tested); at 8
-    the shipped verifier (1,024 points a window) took 7.1-7.7 ms a window against 9.2-9.9 ms at 32 on
-    one thread of the 2-core machine, 4.0-4.7 against 5.3-6.6 ms on two (2026-12-25)."""
+    """Windows per network call. A window's features are the same at any batch size (tested); on the
+    demo apartment's 400 candidates (the shipped verifier) the pass took 2.75-3.06 s at 8 against
+    2.91-3.59 s at 32 on two threads of the 2-core machine, 4.40-4.48 against 4.58-5.51 s on one
+    (interleaved in one process, 2026-12-25)."""
     seed: int = 0
     """Seed of the point sampling within the windows."""
 
