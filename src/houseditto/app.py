@@ -61,13 +61,13 @@ def run_scene(scene_path: str | Path | None, out_dir: str | Path, cfg: SystemCon
     if scene_path is None:
         scene_path = default_scene(out / "scene")
     scene = load_scene(scene_path)
-    affordance = load_affordance(cfg.affordance_weights)
-    verifier = load_verifier(cfg)
-    estimator = load_estimator(cfg)
     timings = {}
-    t0 = time.perf_counter()
     with SimRobot(scene, cfg.scan, cfg.observe, noise=noise_model(cfg.noise), seed=cfg.seed,
                   render_helpers=compute_threads() if compute_threads() > 1 else 0) as robot:
+        affordance = load_affordance(cfg.affordance_weights)  # the render helpers start meanwhile
+        verifier = load_verifier(cfg)
+        estimator = load_estimator(cfg)
+        t0 = time.perf_counter()
         _stage(progress, f"scanning {scene.name}")
         scan = smooth_scan(robot.scan(progress), cfg.smooth, cfg.scan)
         timings["scan_s"] = time.perf_counter() - t0
