@@ -5,8 +5,9 @@ scan), one after the other, while a process that has the machine to itself (``ho
 --threads 2``) leaves its other cores idle. :class:`SideRenderer` keeps a copy of the scene in each
 of its helper processes (``spawn``ed, single-threaded, ending with this process:
 :func:`~houseditto.workers.start_worker`); for every batch of views it sends each helper the
-scene's state — every body's base pose and every movable joint's value, as PyBullet holds them —
-and its cameras, renders its own share meanwhile, and takes the images back in the cameras' order.
+scene's state (:meth:`~houseditto.sim.world.PyBulletWorld.render_state`: every body's base pose and
+every movable joint's value, as PyBullet holds them) and its cameras, renders its own share
+meanwhile, and takes the images back in the cameras' order.
 Everything else of a capture (the sensor model's random draws, the back-projection) stays in the
 calling process, in order, so the clouds are those of one process rendering alone: a copy given
 those values renders every pixel the same (``tests/test_side_render.py``). A helper that fails
@@ -29,26 +30,6 @@ Image = tuple[np.ndarray, np.ndarray, np.ndarray]
 """One view's :func:`~houseditto.sim.camera.render`: rgb, depth buffer, segmentation."""
 
 
-def world_state(world) -> tuple[list, list]:
-    """The state a render reads: every body's base pose ``(position, orientation xyzw)`` in
-    :attr:`~houseditto.sim.world.PyBulletWorld.bodies` order, and every movable joint's value in
-    PyBullet's own units, in :attr:`~houseditto.sim.world.PyBulletWorld.handles` order."""
-    pb, cid = world.pb, world.cid
-    bases = [pb.getBasePositionAndOrientation(b, physicsClientId=cid) for b in world.bodies]
-    joints = [pb.getJointState(h.body, h.joint, physicsClientId=cid)[0] for h in world.handles]
-    return bases, joints
-
-
-def set_world_state(world, state: tuple[list, list]) -> None:
-    """Put ``world`` (the same scene, loaded alike) in ``state`` (:func:`world_state`), joints at rest."""
-    pb, cid = world.pb, world.cid
-    bases, joints = state
-    for body, (position, orientation) in zip(world.bodies, bases, strict=True):
-        pb.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=cid)
-    for h, value in zip(world.handles, joints, strict=True):
-        pb.resetJointState(h.body, h.joint, value, 0.0, physicsClientId=cid)
-
-
 def _serve(conn, scene, parent_pid: int) -> None:
     """A helper process: load ``scene``, then answer each ``(state, cameras)`` on ``conn`` with their
     renders in that state, until ``None`` or the pipe closes."""
@@ -59,7 +40,7 @@ def _serve(conn, scene, parent_pid: int) -> None:
     with PyBulletWorld(scene) as world:
         while (request := _receive(conn)) is not None:
             state, cams = request
-            set_world_state(world, state)
+            world.set_render_state(state)
             conn.send([render(world, cam) for cam in cams])
 
 
@@ -104,7 +85,7 @@ class SideRenderer:
             return [render(world, cam) for cam in cams]
         images: list = [None] * len(cams)
         sent = []
-        state = world_state(world)
+        state = world.render_state()
         for k, link in enumerate(links[:len(cams) - 1], start=1):
             try:
                 link.send((state, cams[k::slots]))

@@ -188,6 +188,25 @@ class PyBulletWorld:
         for h, v in zip(self.handles, values, strict=True):
             self.pb.resetJointState(h.body, h.joint, float(v) / h.scale, 0.0, physicsClientId=self.cid)
 
+    def render_state(self) -> tuple[list, list]:
+        """All a render reads that the package changes: every body's base pose ``(position,
+        orientation xyzw)`` in :attr:`bodies` order and every movable joint's value in PyBullet's own
+        units (not :meth:`joint_positions`' metres: the values go back to the bit), in :attr:`handles`
+        order. A copy of the scene put in it (:meth:`set_render_state`) renders every pixel alike."""
+        pb, cid = self.pb, self.cid
+        bases = [pb.getBasePositionAndOrientation(b, physicsClientId=cid) for b in self.bodies]
+        joints = [pb.getJointState(h.body, h.joint, physicsClientId=cid)[0] for h in self.handles]
+        return bases, joints
+
+    def set_render_state(self, state: tuple[list, list]) -> None:
+        """Put this world (the same scene, loaded alike) in ``state`` (:meth:`render_state`), joints at rest."""
+        pb, cid = self.pb, self.cid
+        bases, joints = state
+        for body, (position, orientation) in zip(self.bodies, bases, strict=True):
+            pb.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=cid)
+        for h, value in zip(self.handles, joints, strict=True):
+            pb.resetJointState(h.body, h.joint, value, 0.0, physicsClientId=cid)
+
     def hold_still(self) -> None:
         """Zero every joint velocity (used after a pull, so the world is at rest when observed)."""
         self.set_joint_positions(self.joint_positions())
