@@ -6,7 +6,8 @@ Nothing is timed here: the report is rebuilt from the records each benchmark wro
 command and commit each came from — ``stages.json`` (``houseditto bench``), ``pointnet.json``
 (``benchmarks/pointnet_speed.py``), ``eval/eval_stages.json`` (``benchmarks/eval_speed.py``),
 ``geometry.json`` and ``geometry_noisy.json`` (``benchmarks/geometry_speed.py``),
-``scaling/scaling.json`` (``benchmarks/scaling.py``), ``threads.json`` (``benchmarks/threads_speed.py``)
+``scaling/scaling.json`` (``benchmarks/scaling.py``), ``threads.json`` (``benchmarks/threads_speed.py``),
+``eval_release/eval_against.json`` and its per-scene results (``benchmarks/eval_against.py``)
 — and from the per-scene files of the evaluations (``results/test/benchmark_scenes``,
 ``results/val/benchmark_scenes``: the seconds each scene's evaluation took). A record that is missing
 is reported missing.
@@ -209,6 +210,41 @@ def side_by_side_lines(out: Path) -> list[str]:
             "order of the runs):", "", *lines, ""]
 
 
+def _pair_facts(doc: dict) -> dict:
+    """Of one checkout's result in an ``eval_release`` record: seconds, tries over every loop, the
+    number of parts ours' loop found (its match's ``found``: their indices), true parts."""
+    r = doc["result"]
+    return {"seconds": r["seconds"], "tries": sum(loop["tried"] for loop in r["loops"].values()),
+            "found": len(r["loops"]["ours"]["match"]["found"]), "parts": len(r["parts"])}
+
+
+def release_lines(folder: Path) -> list[str]:
+    """The table of ``benchmarks/eval_against.py``'s record in ``folder`` (``eval_against.json`` and
+    its per-scene results): each scene's evaluation by the other checkout and by this one, side by
+    side on the two cores, and their ratio."""
+    record = _load(folder / "eval_against.json")
+    if not record or not record["rows"]:
+        return []
+    old, new = record["other"], record["this"]
+    lines = [f"## `houseditto eval` against release {old}, side by side (`benchmarks/eval_against.py`)", "",
+             f"One scene's evaluation (every baseline, one thread, as a worker of `houseditto eval`) by {old} and "
+             f"by {new} at once, one on each core (`{folder}`, from {record['rows'][0].get('started', '?')}). "
+             "Tries are every loop's together; found: the parts ours' loop found.", "",
+             f"| scene | true parts | {old}: s / tries / found | {new}: s / tries / found | × |",
+             "|---|---|---|---|---|"]
+    total = {old: 0.0, new: 0.0}
+    for row in record["rows"]:
+        facts = {name: _pair_facts(json.loads((folder / f"{row['scene']}_{name}.json").read_text()))
+                 for name in (old, new)}
+        for name in total:
+            total[name] += facts[name]["seconds"]
+        cells = [f"{f['seconds']:.0f} / {f['tries']} / {f['found']}" for f in (facts[old], facts[new])]
+        lines.append(f"| {row['scene']} | {facts[new]['parts']} | {cells[0]} | {cells[1]} | "
+                     f"{facts[old]['seconds'] / facts[new]['seconds']:.2f}× |")
+    lines += [f"| all | | {total[old]:.0f} s | {total[new]:.0f} s | {total[old] / total[new]:.2f}× |", ""]
+    return lines
+
+
 def report(out: Path, test: Path, val: Path) -> str:
     """The report's markdown (module docstring), from the records in ``out`` and the split folders."""
     stages, pointnet = _load(out / "stages.json"), _load(out / "pointnet.json")
@@ -228,6 +264,7 @@ def report(out: Path, test: Path, val: Path) -> str:
                   markdown(evals["rows"], evals["title"]).rstrip("\n"), ""]
     lines += ["Whole splits, every baseline (`houseditto eval --split S --out results/S --workers 2`):", ""]
     lines += split_lines("sealed test split", test) + split_lines("val split", val) + [""]
+    lines += release_lines(out / "eval_release")
     lines += ["## PointNet++: ours against the straightforward implementation (`benchmarks/pointnet_speed.py`)", ""]
     if pointnet:
         lines += [f"Same weights, centroids and inputs, interleaved in one process, 1 thread, batch "

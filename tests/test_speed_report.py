@@ -74,3 +74,28 @@ def test_the_report_is_rebuilt_from_the_committed_records(tmp_path):
     targets = text.split("## The issue's targets")[1].split("\n\n")[1].splitlines()[2:]
     assert len(targets) == 3 and all("| no record |" in line for line in targets), targets
     assert "No `geometry.json`." in text and "no per-scene records" in text
+
+
+def _scene_result(seconds: float, tries: tuple[int, ...], found: int, parts: int) -> dict:
+    loops = {name: {"tried": n, "match": {"found": list(range(found if name == "ours" else 1))}}
+             for name, n in zip(("ours", "annotation-style", "annotation-style + verifier"), tries)}
+    return {"commit": "0" * 40, "result": {"seconds": seconds, "loops": loops, "parts": [{}] * parts}}
+
+
+def test_the_release_table_gives_each_scene_and_the_whole_at_the_ratio_of_their_seconds(tmp_path):
+    """Two scenes evaluated by an older checkout and by this one: 300 against 100 s and 900 against 450
+    s; each row's ratio, and the whole's of the summed seconds (1200 / 550)."""
+    report = load_benchmark("speed_report")
+    folder = tmp_path / "eval_release"
+    folder.mkdir()
+    rows = []
+    for scene, old, new in (("a", 300.0, 100.0), ("b", 900.0, 450.0)):
+        (folder / f"{scene}_old.json").write_text(json.dumps(_scene_result(old, (10, 20, 5), 7, 9)))
+        (folder / f"{scene}_new.json").write_text(json.dumps(_scene_result(new, (8, 12, 4), 8, 9)))
+        rows.append({"scene": scene})
+    (folder / "eval_against.json").write_text(json.dumps({"other": "old", "this": "new", "rows": rows}))
+    lines = report.release_lines(folder)
+    table = [line for line in lines if line.startswith("| ")][1:]  # below the header
+    assert table[0] == "| a | 9 | 300 / 35 / 7 | 100 / 24 / 8 | 3.00× |", table
+    assert table[1].endswith("| 2.00× |") and table[2] == f"| all | | 1200 s | 550 s | {1200 / 550:.2f}× |"
+    assert report.release_lines(tmp_path / "none") == []
