@@ -307,3 +307,39 @@ def test_a_part_whose_hand_swept_an_arc_is_a_hinge_and_keeps_apart_from_a_slide_
     drawer = found("prismatic", "geometry", False)
     assert find_same_part(found("revolute", "geometry, unaccepted", True), [drawer], ExploreConfig()) is None
     assert find_same_part(found("revolute", "geometry, unaccepted", False), [drawer], ExploreConfig()) == 0
+
+
+def test_a_tall_door_cut_by_two_looks_is_one_part_and_stacked_doors_on_its_hinge_stay_two():
+    """A 2 m door seen by two looks whose 1.5 m crops just missed each other (3 cm apart, as val
+    apartment 7's room door): two pieces, each seen up to where its look stopped seeing, one part.
+    Without what the looks saw, the pieces share no point and stay two. Two stacked doors on one
+    hinge line stay two: each look sees the other door beyond its own's edge; so do a tall lower
+    door cut by its look and the door above it (16 cm apart, and the upper look sees the lower door)."""
+    from houseditto.pipeline.loop.partbook import cut_by_looks
+    from houseditto.pipeline.scene_model import DiscoveredPart, seen_extent
+
+    cfg = ExploreConfig()
+    hinge = np.array([0.0, 0.0, 1.0])
+    y, z = np.meshgrid(np.arange(0.0, 0.6, 0.01), np.arange(0.0, 2.005, 0.01))
+    front = np.c_[np.zeros(y.size), y.ravel(), z.ravel()]  # the doors' plane, on 1 cm voxels
+
+    def piece(z_lo, z_hi, look_z):
+        """The door spanning z_lo..z_hi as a look centred at height look_z (its crop ±0.75 m) sees it."""
+        look = front[np.abs(front[:, 2] - look_z) <= 0.75]
+        seg = look[(look[:, 2] >= z_lo - 1e-9) & (look[:, 2] <= z_hi + 1e-9)]
+        return DiscoveredPart(0, "revolute", hinge, np.zeros(3), (0.0, 1.2), seg.astype(np.float32),
+                              seg.astype(np.float32), 1.2, "geometry",
+                              seen_extents=(seen_extent(look, seg, cfg.changed_m),))
+
+    low, high = piece(0.0, 2.0, 0.3), piece(0.0, 2.0, 1.83)
+    assert abs(low.segment_xyz[:, 2].max() - 1.05) < 1e-6 and abs(high.segment_xyz[:, 2].min() - 1.08) < 1e-6
+    assert cut_by_looks(low, high, cfg) and cut_by_looks(high, low, cfg)
+    book = PartBook(cfg)
+    assert book.add(low) and not book.add(high)
+    assert len(book.parts) == 1 and len(book.parts[0].seen_extents) == 2
+    blind = PartBook(cfg)
+    assert blind.add(replace(low, seen_extents=())) and blind.add(replace(high, seen_extents=()))
+    stacked = PartBook(cfg)
+    assert stacked.add(piece(0.0, 0.99, 0.5)) and stacked.add(piece(1.0, 2.0, 1.5))
+    assert not cut_by_looks(piece(0.0, 0.99, 0.5), piece(1.0, 2.0, 1.5), cfg)
+    assert not cut_by_looks(piece(0.0, 1.2, 0.3), piece(1.21, 2.0, 1.6), cfg)

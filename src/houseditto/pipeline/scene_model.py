@@ -100,6 +100,9 @@ class DiscoveredPart:
     rounds: int = 1
     object_id: int = -1
     interactions: list[InteractionRecord] = field(default_factory=list)
+    seen_extents: tuple = ()
+    """How far the looks the segment came from saw around it: ``(lo (3,), hi (3,))`` per look (world
+    frame, m; :func:`seen_extent`); empty when unknown (a loaded model)."""
 
     @property
     def centre(self) -> np.ndarray:
@@ -165,6 +168,23 @@ class SceneModel:
                 d["at_limit"], d["rounds"], d["object_id"],
                 [InteractionRecord.from_dict(r) for r in d["interactions"]]))
         return cls(parts, static_xyz, static_rgb, doc["source"], doc.get("stats", {}))
+
+
+def seen_extent(look_xyz: np.ndarray, segment_xyz: np.ndarray, widen_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """How far a look (N, 3) saw around a segment (M, 3) cut from it: ``(lo, hi)`` (3,) each, along
+    every world axis ``k`` the extremes of the look's points in the segment's column along ``k``
+    (within its extent, widened by ``widen_m``, in the other two axes). A segment that ends where its
+    column ends ends where the look stopped seeing — its crop or its cameras' view — not at an edge
+    beside which the look saw something else."""
+    look = np.asarray(look_xyz, np.float64)
+    seg_lo, seg_hi = segment_xyz.min(axis=0) - widen_m, segment_xyz.max(axis=0) + widen_m
+    inside = (look >= seg_lo) & (look <= seg_hi)
+    lo, hi = segment_xyz.min(axis=0).astype(np.float64), segment_xyz.max(axis=0).astype(np.float64)
+    for k in range(3):
+        column = look[np.all(np.delete(inside, k, axis=1), axis=1), k]
+        if len(column):
+            lo[k], hi[k] = min(lo[k], column.min()), max(hi[k], column.max())
+    return lo, hi
 
 
 def near_segments(points: np.ndarray, parts: list[DiscoveredPart], radius_m: float) -> np.ndarray:

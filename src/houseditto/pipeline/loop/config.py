@@ -59,6 +59,22 @@ class ExploreConfig:
     merge_overlap_same_joint: float = 0.1
     """The lower overlap that suffices when both parts turn about the same revolute joint (a tall door
     seen in two crops) or either joint never passed a geometric fit."""
+    seen_end_m: float = 0.02
+    """A segment ends where its look stopped seeing (its crop, its cameras' view) when the look saw
+    no point within this distance beyond its end in its column
+    (:func:`~houseditto.pipeline.scene_model.seen_extent`; m, two of the look's 1 cm voxels): the
+    part may go on beyond what the look saw."""
+    cut_join_gap_m: float = 0.04
+    """Two doors on one hinge, side by side along it, each ending where its look stopped seeing where
+    they meet, with at most this gap between them (m; crops that just missed each other: val apartment
+    7's room door, 3 cm), are one door cut by the looks
+    (:func:`~houseditto.pipeline.loop.partbook.cut_by_looks`); overlapping, one such end suffices ..."""
+    cut_joint_m: float = 0.05
+    """... when their hinge lines pass within this distance of each other at the part (m; each piece's
+    hinge is fitted on its own: val apartment 0's pantry door, 2.1 cm) ..."""
+    cut_join_cover: float = 0.5
+    """... when, across the other two axes, their extents (each widened by ``changed_m``) overlap by
+    at least this fraction of the narrower one's: the same front."""
     same_joint_deg: float = 3.0
     """Two joints are the same when their axes lie within this angle (degrees) ..."""
     same_joint_m: float = 0.02

@@ -11,6 +11,13 @@ scan a dishwasher flap's segment took in most of the drawer under it (validation
 joint, 89.7° off. Stacked doors on one hinge line share only their edge rows, ~2% of a segment;
 stacked drawers, all on parallel axes, share up to ~20% of a front's: two fitted prismatic parts
 need ``merge_overlap``.
+
+A door taller (or wider) than a look sees is also one part when two of its pieces, on the same
+hinge, meet along it where the looks stopped seeing (:func:`cut_by_looks`): each look saw the part up to the
+end of its view (its 1.5 m crop, its cameras' field), and the segments overlap little or not at all.
+On val apartments 0, 5, 7 and 8, 5 of 7 extra parts were such pieces of 2 m pantry doors, room doors
+and a sliding wardrobe panel (and the default scene of 2026-12-16 reported its pantry door twice).
+Stacked doors end at their own edges, beside which a look sees the next door.
 """
 
 from __future__ import annotations
@@ -39,9 +46,50 @@ def type_known(part: DiscoveredPart) -> bool:
     return part.source == JointSource.GEOMETRY or any(r.swept_arc for r in part.interactions)
 
 
+def _seen_to_end(end: float, k: int, extents, top: bool, cfg: ExploreConfig) -> bool:
+    """Whether a segment's extreme ``end`` along world axis ``k`` (its top when ``top``, else its
+    bottom) is, within ``seen_end_m``, as far as one of its looks saw (``extents``: ``(lo, hi)``)."""
+    return any(abs(end - (hi[k] if top else lo[k])) <= cfg.seen_end_m for lo, hi in extents)
+
+
+def _cover(lo_a, hi_a, lo_b, hi_b, widen: float) -> float:
+    """How much two intervals overlap, each widened by ``widen`` either side, as a fraction of the narrower."""
+    lo_a, hi_a, lo_b, hi_b = lo_a - widen, hi_a + widen, lo_b - widen, hi_b + widen
+    return max(0.0, min(hi_a, hi_b) - max(lo_a, lo_b)) / max(min(hi_a - lo_a, hi_b - lo_b), 1e-9)
+
+
+def cut_by_looks(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bool:
+    """Whether ``a`` and ``b`` are pieces of one door cut where the looks that saw them stopped seeing
+    (module docstring): on one hinge (axes within ``same_joint_deg``, lines within ``cut_joint_m`` at
+    ``a``: each piece's hinge fitted on its own), side by side along the world axis nearest the hinge
+    — across the other two their extents cover each other (``cut_join_cover``) — and where they
+    meet, either both end where their looks stopped seeing (``seen_end_m``) at most
+    ``cut_join_gap_m`` apart, or they overlap and one of them ends so. False when either's seen
+    extents are unknown. (Slides are left to the overlap: two drawers of a chest, stacked on parallel
+    axes, read as cut pieces on val apartment 7.)"""
+    if a.joint_type != REVOLUTE or b.joint_type != REVOLUTE or not a.seen_extents or not b.seen_extents:
+        return False
+    if np.rad2deg(axis_angle_error(a.axis, b.axis)) > cfg.same_joint_deg or \
+            axis_position_error_at_part(a.centre, a.pivot, a.axis, b.pivot, b.axis) > cfg.cut_joint_m:
+        return False
+    k = int(np.argmax(np.abs(a.axis)))
+    pieces = [(p, p.segment_xyz.min(axis=0), p.segment_xyz.max(axis=0)) for p in (a, b)]
+    (_, lo_a, hi_a), (_, lo_b, hi_b) = pieces
+    if any(_cover(lo_a[j], hi_a[j], lo_b[j], hi_b[j], cfg.changed_m) < cfg.cut_join_cover for j in range(3) if j != k):
+        return False
+    (low, _, hi_low), (high, lo_high, hi_high) = sorted(pieces, key=lambda piece: piece[1][k])
+    if hi_low[k] >= hi_high[k]:
+        return False  # one inside the other along the hinge: not side by side
+    gap = lo_high[k] - hi_low[k]
+    low_cut = _seen_to_end(hi_low[k], k, low.seen_extents, True, cfg)
+    high_cut = _seen_to_end(lo_high[k], k, high.seen_extents, False, cfg)
+    return (gap <= 0 and (low_cut or high_cut)) or (0 < gap <= cfg.cut_join_gap_m and low_cut and high_cut)
+
+
 def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: ExploreConfig) -> int | None:
-    """Index of the found part that ``part`` is (module docstring), or None."""
-    best, best_overlap = None, 0.0
+    """Index of the found part that ``part`` is (module docstring), or None: of those it overlaps
+    enough, the most overlapped; else the first it is a piece of (:func:`cut_by_looks`)."""
+    best, best_overlap, piece_of = None, 0.0, None
     for i, other in enumerate(parts):
         unfitted = part.source != JointSource.GEOMETRY or other.source != JointSource.GEOMETRY
         if part.joint_type != other.joint_type and type_known(part) and type_known(other):
@@ -51,7 +99,9 @@ def find_same_part(part: DiscoveredPart, parts: list[DiscoveredPart], cfg: Explo
         enough = cfg.merge_overlap_same_joint if door or unfitted else cfg.merge_overlap
         if overlap >= enough and overlap > best_overlap:
             best, best_overlap = i, overlap
-    return best
+        elif piece_of is None and cut_by_looks(part, other, cfg):
+            piece_of = i
+    return best if best is not None else piece_of
 
 
 def _fitted_joint(records: list[InteractionRecord], keep: DiscoveredPart, centre, cfg: ExploreConfig):
@@ -89,7 +139,7 @@ def merge_parts(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> Dis
     lo, hi = min(a.range[0], b.range[0]), max(a.range[1], b.range[1])
     records = a.interactions + b.interactions
     merged = replace(keep, id=a.id, segment_xyz=seg, range=(lo, hi), at_limit=a.at_limit or b.at_limit,
-                     interactions=records)
+                     interactions=records, seen_extents=a.seen_extents + b.seen_extents)
     joint = _fitted_joint(records, keep, merged.centre, cfg)
     return merged if joint is None else replace(merged, axis=joint[0], pivot=joint[1])
 

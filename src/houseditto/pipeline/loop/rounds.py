@@ -23,7 +23,7 @@ import numpy as np
 
 from houseditto.conventions import PRISMATIC, REVOLUTE, axis_angle_error, closest_point_on_line, unit
 from houseditto.pipeline.loop.config import ExploreConfig
-from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord
+from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord, seen_extent
 from houseditto.robot import Interaction
 from houseditto.types import JointEstimate, JointSource
 
@@ -119,7 +119,8 @@ def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
     round of the final type expressed along the final axis (a refinement round fitted with another
     type moved something else or was misread: a base cabinet door of val apartment 3 opened 51°,
     then read as sliding 22 cm at ``depth-2mm``, and the tie went to the later round), and its
-    opened points what the last estimate calls mobile in the last after cloud. None when the segment
+    opened points what the last estimate calls mobile in the last after cloud, its seen extent the
+    first before cloud's around it (:func:`~houseditto.pipeline.scene_model.seen_extent`). None when the segment
     has fewer than ``min_mobile_points`` points (nothing seen moved where the contact was: no part
     to report)."""
     first = rounds[0]
@@ -144,6 +145,7 @@ def part_from_rounds(rounds: list[Round], part_id: int, cfg: ExploreConfig,
     last = rounds[-1]
     mobile_after = last.estimate.mobile_after
     opened = last.interaction.after.cloud.xyz[mobile_after] if mobile_after.any() else segment
+    seen = seen_extent(first.interaction.before.cloud.xyz, segment, cfg.changed_m)
     return DiscoveredPart(part_id, final.joint_type, unit(final.axis), pivot, (lo, hi), segment.astype(np.float32),
                           opened.astype(np.float32), float(total), final.source, at_limit, len(rounds),
-                          interactions=[r.record for r in rounds])
+                          interactions=[r.record for r in rounds], seen_extents=(seen,))
