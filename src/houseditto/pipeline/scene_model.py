@@ -180,7 +180,7 @@ def seen_extent(look_xyz: np.ndarray, segment_xyz: np.ndarray, widen_m: float) -
     seg_lo, seg_hi = segment_xyz.min(axis=0) - widen_m, segment_xyz.max(axis=0) + widen_m
     inside = (look >= seg_lo) & (look <= seg_hi)
     lo, hi = segment_xyz.min(axis=0).astype(np.float64), segment_xyz.max(axis=0).astype(np.float64)
-    for k in range(3):
+    for k in range(look.shape[1]):
         column = look[np.all(np.delete(inside, k, axis=1), axis=1), k]
         if len(column):
             lo[k], hi[k] = min(lo[k], column.min()), max(hi[k], column.max())

@@ -75,7 +75,8 @@ def cut_by_looks(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bo
     k = int(np.argmax(np.abs(a.axis)))
     pieces = [(p, p.segment_xyz.min(axis=0), p.segment_xyz.max(axis=0)) for p in (a, b)]
     (_, lo_a, hi_a), (_, lo_b, hi_b) = pieces
-    if any(_cover(lo_a[j], hi_a[j], lo_b[j], hi_b[j], cfg.changed_m) < cfg.cut_join_cover for j in range(3) if j != k):
+    if any(_cover(lo_a[j], hi_a[j], lo_b[j], hi_b[j], cfg.changed_m) < cfg.cut_join_cover
+           for j in range(len(lo_a)) if j != k):
         return False
     (low, _, hi_low), (high, lo_high, hi_high) = sorted(pieces, key=lambda piece: piece[1][k])
     if hi_low[k] >= hi_high[k]:
