@@ -58,7 +58,8 @@ def _start(src: Path, scene: Path, out: Path) -> subprocess.Popen:
 def _finished(p: subprocess.Popen, out: Path, what: str) -> dict:
     err = p.stderr.read() if p.stderr else ""
     if p.returncode != 0 or not out.exists():
-        raise SystemExit(f"eval_against: {what} failed (exit {p.returncode}): {err.strip().splitlines()[-1:]}")
+        last = (err.strip().splitlines() or ["no output"])[-1]
+        raise SystemExit(f"eval_against: {what} failed (exit {p.returncode}): {last}")
     return json.loads(out.read_text())
 
 
@@ -71,23 +72,25 @@ def pair(scene: Path, sources: dict[str, Path], out_dir: Path) -> dict:
     running = {name: (_start(src, scene, firsts[name]), firsts[name], 0) for name, src in sources.items()}
     done: dict[str, dict] = {}
     repeats: dict[str, list[float]] = {name: [] for name in sources}
-    while len(done) < len(sources):
-        time.sleep(POLL_S)
-        for name, (p, path, k) in list(running.items()):
-            if p.poll() is None:
-                continue
-            doc = _finished(p, path, f"{name} on {scene}")
-            if k == 0:
-                done[name] = doc
-            else:
-                repeats[name].append(doc["result"]["seconds"])
-            del running[name]
-            if len(done) < len(sources):  # keep this core busy until every first run has ended
-                again = tmp / f"{scene.name}_{name}_{k + 1}.json"
-                running[name] = (_start(sources[name], scene, again), again, k + 1)
-    for p, _, _ in running.values():
-        p.kill()
-        p.wait()
+    try:
+        while len(done) < len(sources):
+            time.sleep(POLL_S)
+            for name, (p, path, k) in list(running.items()):
+                if p.poll() is None:
+                    continue
+                doc = _finished(p, path, f"{name} on {scene}")
+                if k == 0:
+                    done[name] = doc
+                else:
+                    repeats[name].append(doc["result"]["seconds"])
+                del running[name]
+                if len(done) < len(sources):  # keep this core busy until every first run has ended
+                    again = tmp / f"{scene.name}_{name}_{k + 1}.json"
+                    running[name] = (_start(sources[name], scene, again), again, k + 1)
+    finally:  # the repeat still running, or every child when one failed
+        for p, _, _ in running.values():
+            p.kill()
+            p.wait()
     row = {"scene": scene.name, "runs": {}}
     for name, doc in done.items():
         atomic_write_json(out_dir / f"{scene.name}_{name}.json", doc)
