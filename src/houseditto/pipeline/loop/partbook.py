@@ -15,9 +15,10 @@ need ``merge_overlap``.
 A door taller (or wider) than a look sees is also one part when two of its pieces, on the same
 hinge, meet along it where the looks stopped seeing (:func:`cut_by_looks`): each look saw the part up to the
 end of its view (its 1.5 m crop, its cameras' field), and the segments overlap little or not at all.
-On val apartments 0, 5, 7 and 8, 5 of 7 extra parts were such pieces of 2 m pantry doors, room doors
-and a sliding wardrobe panel (and the default scene of 2026-12-16 reported its pantry door twice).
-Stacked doors end at their own edges, beside which a look sees the next door.
+On val apartments 0, 5, 7 and 8, 5 of 7 extra parts were pieces of 2 m parts cut so: pantry doors,
+room doors and a sliding wardrobe panel (a slide, left to the overlap); the default scene of
+2026-12-16 reported its pantry door twice. Stacked doors end at their own edges, beside which a look
+sees the next door.
 """
 
 from __future__ import annotations
@@ -33,12 +34,14 @@ from houseditto.pipeline.scene_model import DiscoveredPart, InteractionRecord, n
 from houseditto.types import JointEstimate, JointSource
 
 
-def same_joint(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bool:
-    """Same joint type and axis line (within ``same_joint_deg``; revolute: within ``same_joint_m`` at ``a``)."""
+def same_joint(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig, line_m: float | None = None) -> bool:
+    """Same joint type and axis line (within ``same_joint_deg``; revolute: within ``line_m`` at ``a``,
+    default ``same_joint_m``)."""
     if a.joint_type != b.joint_type or np.rad2deg(axis_angle_error(a.axis, b.axis)) > cfg.same_joint_deg:
         return False
+    line_m = cfg.same_joint_m if line_m is None else line_m
     return a.joint_type == PRISMATIC or axis_position_error_at_part(a.centre, a.pivot, a.axis, b.pivot,
-                                                                    b.axis) <= cfg.same_joint_m
+                                                                    b.axis) <= line_m
 
 
 def type_known(part: DiscoveredPart) -> bool:
@@ -60,17 +63,15 @@ def _cover(lo_a, hi_a, lo_b, hi_b, widen: float) -> float:
 
 def cut_by_looks(a: DiscoveredPart, b: DiscoveredPart, cfg: ExploreConfig) -> bool:
     """Whether ``a`` and ``b`` are pieces of one door cut where the looks that saw them stopped seeing
-    (module docstring): on one hinge (axes within ``same_joint_deg``, lines within ``cut_joint_m`` at
-    ``a``: each piece's hinge fitted on its own), side by side along the world axis nearest the hinge
+    (module docstring): on one hinge (:func:`same_joint`, lines within ``cut_joint_m``: each piece's
+    hinge fitted on its own), side by side along the world axis nearest the hinge
     — across the other two their extents cover each other (``cut_join_cover``) — and where they
     meet, either both end where their looks stopped seeing (``seen_end_m``) at most
     ``cut_join_gap_m`` apart, or they overlap and one of them ends so. False when either's seen
     extents are unknown. (Slides are left to the overlap: two drawers of a chest, stacked on parallel
     axes, read as cut pieces on val apartment 7.)"""
-    if a.joint_type != REVOLUTE or b.joint_type != REVOLUTE or not a.seen_extents or not b.seen_extents:
-        return False
-    if np.rad2deg(axis_angle_error(a.axis, b.axis)) > cfg.same_joint_deg or \
-            axis_position_error_at_part(a.centre, a.pivot, a.axis, b.pivot, b.axis) > cfg.cut_joint_m:
+    if a.joint_type != REVOLUTE or not a.seen_extents or not b.seen_extents or \
+            not same_joint(a, b, cfg, cfg.cut_joint_m):
         return False
     k = int(np.argmax(np.abs(a.axis)))
     pieces = [(p, p.segment_xyz.min(axis=0), p.segment_xyz.max(axis=0)) for p in (a, b)]
